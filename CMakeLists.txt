@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.25)
+project(demsph VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DEMSPH_WERROR "Treat warnings as errors" OFF)
+option(DEMSPH_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+option(DEMSPH_NATIVE "Optimise for the build machine (-march=native)" ON)
+
+find_package(OpenMP REQUIRED COMPONENTS C)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+pkg_check_modules(CRITERION IMPORTED_TARGET criterion)
+
+add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unknown-pragmas)
+if(DEMSPH_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(DEMSPH_NATIVE AND NOT DEMSPH_SANITIZE)
+  add_compile_options(-march=native)
+endif()
+# Bit-identical results for any thread count need the same floating-point code path
+# everywhere: no -ffast-math, no FMA contraction that differs between loop versions.
+add_compile_options(-ffp-contract=off -fno-math-errno)
+if(DEMSPH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE DEMSPH_GIT_HASH
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT DEMSPH_GIT_HASH)
+  set(DEMSPH_GIT_HASH "unknown")
+endif()
+configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/version.h @ONLY)
+
+# Every module except the command-line entry point goes into one library that
+# the program, the tests and the benchmark link against.
+file(GLOB DEMSPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
+list(REMOVE_ITEM DEMSPH_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/main.c)
+add_library(demsph_core STATIC ${DEMSPH_LIB_SOURCES})
+target_include_directories(demsph_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(demsph_core PUBLIC OpenMP::OpenMP_C PkgConfig::YAML PkgConfig::XXHASH m)
+
+add_executable(demsph src/main.c)
+target_link_libraries(demsph PRIVATE demsph_core)
+
+enable_testing()
+if(CRITERION_FOUND)
+  add_subdirectory(tests)
+else()
+  message(WARNING "Criterion not found: tests are not built (run scripts/install-deps.sh)")
+endif()

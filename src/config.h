@@ -1,0 +1,108 @@
+/* config: case file (YAML) -> typed parameter structs, with file:line:col errors.
+ * Only cli and sim include this. Every key, its default and its range are
+ * documented in docs/case-format.md; this header is the typed mirror of it.
+ * Units are SI throughout. */
+#ifndef DEMSPH_CONFIG_H
+#define DEMSPH_CONFIG_H
+
+#include <stdint.h>
+
+#include "core.h"
+#include "geom.h"
+#include "kernel.h"
+
+#define CONFIG_PATH_LEN 4096
+#define CONFIG_NAME_LEN 64
+
+enum config_density_method {
+  DENSITY_CONTINUITY = 0, /* dn/dt with wall term + δ-SPH (default) */
+  DENSITY_SUMMATION = 1   /* n = (1/γ) Σ m W */
+};
+
+enum config_wall_shear {
+  WALL_NO_SLIP = 0,
+  WALL_FREE_SLIP = 1
+};
+
+enum config_probe_quantity {
+  PROBE_PRESSURE = 0, /* Shepard-interpolated pressure [Pa] */
+  PROBE_VELOCITY = 1, /* Shepard-interpolated velocity [m/s], 3 columns */
+  PROBE_DENSITY = 2   /* Shepard-interpolated intrinsic density [kg/m^3] */
+};
+
+struct config_fluid {
+  int present;             /* 1 if the case has a `fluid:` section */
+  double density;          /* rest density ρ0 [kg/m^3]; required, > 0 */
+  double viscosity;        /* dynamic viscosity μ [Pa s]; default 1e-3, >= 0 */
+  double dx;               /* lattice spacing Δx [m]; required, > 0 */
+  double h_factor;         /* h = h_factor Δx; default 1.5, in [1, 3] */
+  enum kernel_kind kernel; /* default wendland-c2 */
+  double sound_speed;      /* c0 [m/s]; 0 = derived: c0_factor * sqrt(2 g H) (default 0) */
+  double sound_speed_factor; /* default 10, >= 1 */
+  double eos_gamma;        /* Tait exponent; default 7 */
+  enum config_density_method density_method; /* default continuity */
+  double delta;            /* δ-SPH coefficient; default 0.1, in [0, 1] */
+  double alpha;            /* Monaghan artificial viscosity α; default 0.02, >= 0 */
+  enum config_wall_shear wall_shear; /* default no-slip */
+  int pressure_floor;      /* 1: clamp p >= 0 (default 0) */
+  double wall_guard;       /* last-line guard distance as a fraction of Δx; default 0.25 */
+  int hydrostatic_init;    /* 1: start with hydrostatic density (default 1) */
+  double gamma_grid_dx;    /* γ residual grid spacing [m]; 0 = h/2 (default); < 0 = table only */
+  struct geom regions;     /* one object per liquid region (clipped by the walls) */
+  double (*region_velocity)[3]; /* initial velocity of each region [m/s]; default 0 */
+};
+
+struct config_time {
+  double end;         /* end time [s]; required, > 0 */
+  double cfl;         /* acoustic CFL factor; default 0.25, in (0, 1] */
+  double force_factor;/* force limiter factor; default 0.25 */
+  double visc_factor; /* viscous limiter factor; default 0.125 */
+  double dt_max;      /* upper bound on dt [s]; 0 = none (default) */
+  double dt_min;      /* floor: a dt below it stops the run as unstable; default 1e-9 */
+  int64_t max_steps;  /* stop after this many steps; 0 = no limit (default) */
+};
+
+struct config_output {
+  double interval;     /* simulated time between outputs [s]; required, > 0 */
+  int vtk;             /* write .vtp/.pvd files (default 1) */
+  int front_axis;      /* 0,1,2 = x,y,z (default x) */
+  int front_sign;      /* +1 or -1 (default +1): "front: +x" */
+  int front_min_neighbours; /* default 4 */
+  double walls_dx;     /* surface resolution of walls.vtp [m]; 0 = Δx/2 (default) */
+  double log_interval; /* wall seconds between log lines when not on a terminal; default 10 */
+};
+
+struct config_probe {
+  char name[CONFIG_NAME_LEN];
+  double point[3];
+  enum config_probe_quantity quantity;
+};
+
+struct config_case {
+  char path[CONFIG_PATH_LEN];  /* the case file as given */
+  char name[CONFIG_NAME_LEN];  /* `name:`; default: the file's base name without .yaml */
+  double gravity[3];           /* [m/s^2]; default (0, 0, -9.81) */
+  int has_domain;              /* 1 if `domain:` given (needed when walls are unbounded) */
+  double domain_lo[3], domain_hi[3];
+  struct geom walls;           /* one object per entry of `walls:` (named) */
+  struct config_fluid fluid;
+  struct config_time time;
+  struct config_output output;
+  struct config_probe *probes;
+  int n_probes;
+  uint64_t hash;               /* xxh64 of the resolved case (used_case.yaml text) */
+};
+
+/* Loads and validates a case. `sets` are "key.path=value" overrides applied
+ * before validation. On error returns CORE_ERR_INPUT with err->msg of the form
+ * "case.yaml:LINE:COL: key.path: reason" (or "--set key.path=value: reason"). */
+int config_load(const char *path, const char *const *sets, int n_sets, struct config_case *out,
+                struct core_err *err);
+
+/* The fully resolved case (every key, defaults included) as YAML text,
+ * malloc'ed, NUL-terminated. config_load sets out->hash from this text. */
+char *config_dump(const struct config_case *c);
+
+void config_free(struct config_case *c);
+
+#endif

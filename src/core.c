@@ -1,0 +1,71 @@
+/* core: status names, error formatting, checked allocation, timers. */
+#define _POSIX_C_SOURCE 200809L
+#include "core.h"
+
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <time.h>
+
+const char *core_status_name(int status) {
+  switch (status) {
+  case CORE_OK: return "ok";
+  case CORE_ERR_USAGE: return "usage error";
+  case CORE_ERR_INPUT: return "input error";
+  case CORE_ERR_UNSTABLE: return "unstable run";
+  case CORE_ERR_IO: return "i/o error";
+  case CORE_ERR_MEMORY: return "out of memory";
+  default: return "unknown status";
+  }
+}
+
+int core_fail(struct core_err *err, int status, const char *fmt, ...) {
+  if (err) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+    va_end(ap);
+  }
+  return status;
+}
+
+_Noreturn void core_fatal(const char *file, const char *func, int line, const char *fmt, ...) {
+  va_list ap;
+  fprintf(stderr, "demsph: internal error at %s:%s:%d: ", file, func, line);
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+  fputc('\n', stderr);
+  abort();
+}
+
+void *core_alloc(size_t bytes) {
+  void *p = malloc(bytes ? bytes : 1);
+  if (!p) core_fatal(__FILE__, __func__, __LINE__, "out of memory allocating %zu bytes", bytes);
+  return p;
+}
+
+void *core_calloc(size_t n, size_t size) {
+  void *p = calloc(n ? n : 1, size ? size : 1);
+  if (!p) core_fatal(__FILE__, __func__, __LINE__, "out of memory allocating %zu x %zu bytes", n, size);
+  return p;
+}
+
+void *core_realloc(void *p, size_t bytes) {
+  void *q = realloc(p, bytes ? bytes : 1);
+  if (!q) core_fatal(__FILE__, __func__, __LINE__, "out of memory reallocating %zu bytes", bytes);
+  return q;
+}
+
+double core_time(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+size_t core_peak_rss(void) {
+  struct rusage ru;
+  if (getrusage(RUSAGE_SELF, &ru) != 0) return 0;
+  return (size_t)ru.ru_maxrss * 1024u; /* Linux reports kilobytes */
+}

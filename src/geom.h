@@ -1,0 +1,147 @@
+/* geom: walls as signed distance functions (method.md §5).
+ * Convention: φ > 0 inside the domain (where liquid and grains live), φ < 0 in
+ * the wall; n = ∇φ points into the domain.
+ *
+ * A geometry is a set of objects (walls, or fill regions), each the root of a
+ * small tree of nodes held in one flat array (no pointers: a GPU kernel or an
+ * MPI rank can take it as it is). The domain of a set of walls is the
+ * intersection of the objects' domains, so φ = min over objects. */
+#ifndef DEMSPH_GEOM_H
+#define DEMSPH_GEOM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core.h"
+#include "kernel.h"
+
+enum geom_kind {
+  GEOM_BOX = 0,      /* axis-aligned in its local frame: a = min corner, b = max corner */
+  GEOM_SPHERE,       /* centre a, radius r */
+  GEOM_CYLINDER,     /* capped cylinder, axis from a to b, radius r */
+  GEOM_CAPSULE,      /* segment a-b swept by a sphere of radius r */
+  GEOM_PLANE,        /* through point a, normal b (unit): domain is the side b points to */
+  GEOM_UNION,        /* domain = union of the children's domains (φ = max) */
+  GEOM_INTERSECTION, /* domain = intersection of the children's domains (φ = min) */
+  GEOM_DIFFERENCE,   /* domain = first child minus all the others (φ = min(φ0, -φi)) */
+};
+
+#define GEOM_NAME_LEN 64
+
+struct geom_node {
+  enum geom_kind kind;
+  int outside;     /* 1: the domain is the outside of this shape (φ negated) */
+  double rot[9];   /* local -> world rotation, row-major (identity by default) */
+  double trans[3]; /* world = rot * local + trans */
+  double a[3];     /* meaning per kind, see enum (local frame) */
+  double b[3];
+  double r;
+  int first_child; /* index into geom.child of the first child (CSG kinds) */
+  int n_children;
+};
+
+struct geom {
+  struct geom_node *node;  /* all nodes of all objects */
+  int n_node;
+  int *child;              /* child node indices, referenced by first_child/n_children */
+  int n_child;
+  int *root;               /* root node of each object */
+  char (*name)[GEOM_NAME_LEN]; /* name of each object (walls: for diagnostics) */
+  int n_obj;
+};
+
+/* Builder: the config module assembles geometries with these. */
+void geom_init(struct geom *g);
+void geom_free(struct geom *g);
+/* Appends a node (copied) and returns its index. */
+int geom_add_node(struct geom *g, const struct geom_node *node);
+/* Sets the children of CSG node `parent` to the given node indices. */
+void geom_set_children(struct geom *g, int parent, const int *children, int n);
+/* Declares node `root` an object with the given name; returns the object index. */
+int geom_add_object(struct geom *g, int root, const char *name);
+/* A node of the given kind with identity placement and zeroed parameters. */
+struct geom_node geom_node_make(enum geom_kind kind);
+/* Pre-multiplies a node's placement by a rotation about `axis` (any length > 0)
+ * by `angle` radians about the world origin, then a translation. */
+void geom_node_rotate(struct geom_node *node, const double axis[3], double angle);
+void geom_node_translate(struct geom_node *node, const double t[3]);
+/* Deep copy. */
+void geom_copy(struct geom *dst, const struct geom *src);
+
+/* φ of one object at world point x; grad (may be NULL) receives ∇φ (unit length
+ * almost everywhere). */
+double geom_phi_object(const struct geom *g, int obj, const double x[3], double grad[3]);
+/* φ of the whole set (min over objects); *which (may be NULL) = object index
+ * attaining the minimum. With no objects φ = +HUGE_VAL. */
+double geom_phi(const struct geom *g, const double x[3], double grad[3], int *which);
+
+/* Bounding box of the domain of object obj / of the whole set (the region where
+ * φ > 0). Returns 0 and fills lo/hi if bounded, -1 if unbounded. */
+int geom_bounds_object(const struct geom *g, int obj, double lo[3], double hi[3]);
+int geom_bounds(const struct geom *g, double lo[3], double hi[3]);
+
+/* --- sampled field: φ on a regular grid, trilinear value and gradient --- */
+struct geom_grid {
+  double lo[3];   /* position of node (0,0,0) [m] */
+  double dx;      /* node spacing [m] */
+  int n[3];       /* nodes per axis */
+  double *v;      /* n[0]*n[1]*n[2] values, x fastest */
+};
+void geom_grid_alloc(struct geom_grid *gr, const double lo[3], double dx, const int n[3]);
+void geom_grid_free(struct geom_grid *gr);
+/* Trilinear value at x and the exact gradient of the trilinear interpolant
+ * (grad may be NULL). Points outside the grid are clamped to its box. */
+double geom_grid_eval(const struct geom_grid *gr, const double x[3], double grad[3]);
+
+/* --- wall kernel fraction γ (method.md §2, §5) ---
+ * γ(x) = ∫_domain W(|x − y|, h) dy. Stored as the flat-wall value γ_flat(φ(x))
+ * from a 1-D table plus a residual R(x) = γ − γ_flat(φ) sampled on a grid near
+ * the walls, so that flat walls are exact to table precision and edges,
+ * corners and curved walls are corrected by the grid. */
+struct geom_gamma {
+  struct kernel kern;       /* the kernel γ belongs to (h included) */
+  int n_table;              /* entries of the flat-wall table over φ in [0, 2h] */
+  double table_dphi;        /* table spacing */
+  double *table;            /* γ_flat at table nodes */
+  double *table_deriv;      /* dγ_flat/dφ at table nodes */
+  int has_residual;         /* 0: flat-wall table only */
+  struct geom_grid residual;/* R on a grid (0 far from walls) */
+  size_t n_residual_nodes;  /* nodes where R was integrated (for the log) */
+  double build_seconds;     /* time spent building (for demsph check) */
+};
+
+/* Builds the table and, if grid_dx > 0, the residual grid over [lo, hi]
+ * (padded by 2h) with node spacing grid_dx, integrating the kernel over the
+ * domain at every node within reach of a wall. OpenMP-parallel, deterministic. */
+int geom_gamma_build(struct geom_gamma *gg, const struct geom *walls, const struct kernel *k,
+                     double grid_dx, const double lo[3], const double hi[3], struct core_err *err);
+void geom_gamma_free(struct geom_gamma *gg);
+
+/* Everything a particle needs about the walls at x in one call:
+ * φ, n = ∇φ, γ, ∇γ and the nearest wall object. */
+struct geom_wall_sample {
+  double phi;
+  double n[3];
+  double gamma;
+  double grad_gamma[3];
+  int wall;
+};
+void geom_gamma_sample(const struct geom_gamma *gg, const struct geom *walls, const double x[3],
+                       struct geom_wall_sample *out);
+
+/* Bytes held by the γ structure (for the memory estimate). */
+size_t geom_gamma_bytes(const struct geom_gamma *gg);
+
+/* --- the walls as a surface for ParaView: marching cubes (or tetrahedra) of
+ * φ = 0 on a grid of spacing dx over [lo, hi]. Vertices as xyz triples. */
+struct geom_surface {
+  double *xyz;
+  size_t n_vert;
+  int32_t *tri; /* 3 vertex indices per triangle */
+  size_t n_tri;
+};
+void geom_surface_extract(const struct geom *walls, const double lo[3], const double hi[3], double dx,
+                          struct geom_surface *out);
+void geom_surface_free(struct geom_surface *s);
+
+#endif

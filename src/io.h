@@ -1,0 +1,76 @@
+/* io: files that users open — VTK XML PolyData (.vtp, binary appended), the
+ * ParaView time series (.pvd) and CSV tables. Every file is written to a
+ * temporary name in the same directory, flushed, fsynced and renamed, so a
+ * killed run never leaves a half-written file under the real name. */
+#ifndef DEMSPH_IO_H
+#define DEMSPH_IO_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "core.h"
+
+/* --- atomic files --- */
+struct io_file {
+  FILE *fp;                /* write here */
+  char path[4096];         /* final name */
+  char tmp[4096 + 32];     /* temporary name */
+};
+/* Opens "<path>.tmp.<pid>" for writing. */
+int io_file_open(struct io_file *f, const char *path, struct core_err *err);
+/* Flushes, fsyncs, closes and renames onto the final name. */
+int io_file_commit(struct io_file *f, struct core_err *err);
+/* Closes and removes the temporary (after an error). */
+void io_file_abort(struct io_file *f);
+/* Whole text file in one go (atomic). */
+int io_write_text(const char *path, const char *text, struct core_err *err);
+/* Creates a directory and its parents (like mkdir -p). */
+int io_mkdir_p(const char *path, struct core_err *err);
+
+/* --- point data for .vtp --- */
+enum io_type { IO_F64 = 0, IO_F32, IO_I64, IO_I32 };
+struct io_field {
+  const char *name;
+  enum io_type type;      /* type of the source arrays */
+  int ncomp;              /* 1 or 3 */
+  const void *comp[3];    /* one source array per component (structure of arrays) */
+  int write_f64;          /* 1: write Float64 (default writes floating fields as Float32) */
+};
+
+/* Writes n points (coordinates from separate x, y, z arrays) with their fields
+ * as vertices of a PolyData, appended raw binary, UInt64 headers.
+ * `comment` (may be NULL) goes into an XML comment (version, case hash). */
+int io_write_vtp_points(const char *path, size_t n, const double *x, const double *y, const double *z,
+                        const struct io_field *fields, int n_fields, const char *comment,
+                        struct core_err *err);
+
+/* Writes a triangle surface (xyz triples, 3 indices per triangle) as PolyData. */
+int io_write_vtp_surface(const char *path, size_t n_vert, const double *xyz, size_t n_tri,
+                         const int32_t *tri, const char *comment, struct core_err *err);
+
+/* --- ParaView time series --- */
+struct io_pvd {
+  char path[4096];
+  size_t n, cap;
+  double *time;
+  char (*file)[256]; /* file names relative to the .pvd's directory */
+};
+void io_pvd_init(struct io_pvd *p, const char *path);
+/* Adds an entry and rewrites the .pvd atomically. */
+int io_pvd_add(struct io_pvd *p, double time, const char *file, struct core_err *err);
+void io_pvd_free(struct io_pvd *p);
+
+/* --- CSV tables kept in memory and rewritten atomically on each flush --- */
+struct io_csv {
+  char path[4096];
+  char *text;       /* header + rows so far */
+  size_t len, cap;
+};
+void io_csv_init(struct io_csv *c, const char *path, const char *header /* without newline */);
+/* Appends one row (printf-style, newline added). */
+void io_csv_row(struct io_csv *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+int io_csv_flush(struct io_csv *c, struct core_err *err);
+void io_csv_free(struct io_csv *c);
+
+#endif
