@@ -1,2 +1,209 @@
-/* placeholder entry point; replaced by the cli module */
-int main(void) { return 0; }
+/* cli: the demsph command line — run, check, --version, --help — and the
+ * progress display. No physics here. */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "config.h"
+#include "io.h"
+#include "sim.h"
+#include "version.h"
+
+#define MAX_SETS 256
+
+struct cli_args {
+  const char *command;  /* "run" or "check" */
+  const char *case_path;
+  const char *outdir;   /* NULL: results/<case name> */
+  const char *sets[MAX_SETS];
+  int n_sets;
+  int threads;          /* 0: OpenMP default */
+};
+
+static void print_help(FILE *f) {
+  fprintf(f,
+          "demsph %s — DEM–SPH solid–liquid flows with signed-distance walls\n\n"
+          "usage:\n"
+          "  demsph run CASE.yaml [-o OUTDIR] [--set key.path=value]... [--threads N]\n"
+          "  demsph check CASE.yaml [--set key.path=value]...\n"
+          "  demsph --version | --help\n\n"
+          "run    simulates the case; writes OUTDIR (default results/<case name>): used_case.yaml,\n"
+          "       walls.vtp, fluid.pvd + fluid_NNNNNN.vtp, diagnostics.csv, probes.csv, run.log\n"
+          "check  validates the case and prints what the run will be (particles, h, c0, dt, memory)\n\n"
+          "exit status: 0 ok, 1 usage, 2 bad case file, 3 run went unstable, 4 i/o error, 5 memory\n"
+          "case file reference: docs/case-format.md\n",
+          DEMSPH_VERSION);
+}
+
+static int parse_args(int argc, char **argv, struct cli_args *a) {
+  memset(a, 0, sizeof *a);
+  for (int i = 1; i < argc; i++) {
+    const char *arg = argv[i];
+    if (!strcmp(arg, "-o") || !strcmp(arg, "--out")) {
+      if (++i >= argc) return fprintf(stderr, "demsph: %s needs a directory\n", arg), -1;
+      a->outdir = argv[i];
+    } else if (!strcmp(arg, "--set")) {
+      if (++i >= argc) return fprintf(stderr, "demsph: --set needs key.path=value\n"), -1;
+      if (a->n_sets == MAX_SETS) return fprintf(stderr, "demsph: too many --set options\n"), -1;
+      a->sets[a->n_sets++] = argv[i];
+    } else if (!strncmp(arg, "--set=", 6)) {
+      if (a->n_sets == MAX_SETS) return fprintf(stderr, "demsph: too many --set options\n"), -1;
+      a->sets[a->n_sets++] = arg + 6;
+    } else if (!strcmp(arg, "--threads")) {
+      char *end = NULL;
+      if (++i >= argc) return fprintf(stderr, "demsph: --threads needs a number\n"), -1;
+      long t = strtol(argv[i], &end, 10);
+      if (!end || *end || t < 1 || t > 4096)
+        return fprintf(stderr, "demsph: --threads: expected a positive integer, got '%s'\n", argv[i]), -1;
+      a->threads = (int)t;
+    } else if (arg[0] == '-' && arg[1]) {
+      return fprintf(stderr, "demsph: unknown option '%s' (see demsph --help)\n", arg), -1;
+    } else if (!a->command) {
+      a->command = arg;
+    } else if (!a->case_path) {
+      a->case_path = arg;
+    } else {
+      return fprintf(stderr, "demsph: unexpected argument '%s'\n", arg), -1;
+    }
+  }
+  if (!a->command) return fprintf(stderr, "demsph: no command (see demsph --help)\n"), -1;
+  if (strcmp(a->command, "run") && strcmp(a->command, "check"))
+    return fprintf(stderr, "demsph: unknown command '%s' (see demsph --help)\n", a->command), -1;
+  if (!a->case_path) return fprintf(stderr, "demsph: %s needs a case file\n", a->command), -1;
+  return 0;
+}
+
+/* Progress: a line rewritten in place on a terminal, a log line every
+ * output.log_interval seconds otherwise. */
+struct progress {
+  int tty;
+  double last;
+  double interval;
+  double t0;
+};
+
+static void format_eta(char *buf, size_t len, double seconds) {
+  if (!(seconds >= 0) || seconds > 1e7) {
+    snprintf(buf, len, "--:--:--");
+    return;
+  }
+  long s = (long)(seconds + 0.5);
+  snprintf(buf, len, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+}
+
+static void on_step(void *ctx, const struct sim *s, double steps_per_s) {
+  struct progress *pr = ctx;
+  const double now = core_time();
+  if (now - pr->last < (pr->tty ? 0.25 : pr->interval)) return;
+  pr->last = now;
+  const double end = s->cfg->time.end;
+  const double frac = s->t / end;
+  const double el = now - pr->t0;
+  char eta[32];
+  format_eta(eta, sizeof eta, frac > 0 ? el * (1.0 - frac) / frac : -1);
+  fprintf(stderr, "%st = %.5f / %.5f s (%4.1f%%)  step %lld  dt %.2e (%s)  %.0f steps/s  ETA %s%s",
+          pr->tty ? "\r" : "", s->t, end, 100.0 * frac, (long long)s->step, s->dt, sim_dt_limit_name(s->dt_limit),
+          steps_per_s, eta, pr->tty ? "   " : "\n");
+  fflush(stderr);
+}
+
+static void print_check(const struct sim *s) {
+  const struct config_case *c = s->cfg;
+  printf("case          %s (%s)\n", c->name, c->path);
+  printf("walls         %d object(s); domain [%g, %g] x [%g, %g] x [%g, %g] m\n", c->walls.n_obj, s->domain_lo[0],
+         s->domain_hi[0], s->domain_lo[1], s->domain_hi[1], s->domain_lo[2], s->domain_hi[2]);
+  printf("liquid        %zu particles in %d region(s), dx = %g m\n", s->fluid.n_local, c->fluid.regions.n_obj,
+         c->fluid.dx);
+  printf("kernel        %s, h = %g m (%.3g dx), support %g m\n", kernel_name(s->sph.kern.kind), s->sph.kern.h,
+         s->sph.kern.h / c->fluid.dx, s->sph.kern.support);
+  printf("sound speed   c0 = %g m/s (%s; liquid height %g m)\n", s->sph.c0,
+         c->fluid.sound_speed > 0 ? "set in case" : "10 x sqrt(2 g H)", s->fluid_height);
+  printf("time step     dt = %.3g s set by %s (cfl %.3g, force %.3g, viscous %.3g)\n", s->dt,
+         sim_dt_limit_name(s->dt_limit), s->dt_limits[SIM_DT_CFL], s->dt_limits[SIM_DT_FORCE],
+         s->dt_limits[SIM_DT_VISCOUS]);
+  printf("run           to t = %g s: about %.0f steps, output every %g s\n", c->time.end, c->time.end / s->dt,
+         c->output.interval);
+  printf("gamma grid    %zu residual nodes, built in %.2f s\n", s->gamma.n_residual_nodes, s->gamma.build_seconds);
+  printf("memory        %.1f MB (%d bytes per liquid particle + grids)\n", (double)sim_bytes(s) / 1e6,
+         PART_FLUID_BYTES);
+  printf("case hash     %016llx\n", (unsigned long long)c->hash);
+}
+
+static int write_used_case(const struct config_case *c, const char *outdir, struct core_err *err) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/used_case.yaml", outdir);
+  char *text = config_dump(c);
+  int rc = io_write_text(path, text, err);
+  free(text);
+  return rc;
+}
+
+static int cmd_run(const struct cli_args *a, struct config_case *c, struct sim *s) {
+  char outdir[4200];
+  if (a->outdir)
+    snprintf(outdir, sizeof outdir, "%s", a->outdir);
+  else
+    snprintf(outdir, sizeof outdir, "results/%s", c->name);
+  struct core_err err;
+  int rc = io_mkdir_p(outdir, &err);
+  if (!rc) rc = write_used_case(c, outdir, &err);
+  if (rc) {
+    fprintf(stderr, "demsph: %s\n", err.msg);
+    return rc;
+  }
+  struct progress pr = {isatty(STDERR_FILENO), core_time(), c->output.log_interval, core_time()};
+  struct sim_observer obs = {on_step, &pr, stderr};
+  struct sim_failure fail;
+  rc = sim_run(s, outdir, &obs, &fail, &err);
+  if (pr.tty) fputc('\n', stderr);
+  if (rc == CORE_ERR_UNSTABLE) {
+    fprintf(stderr,
+            "demsph: run went unstable at step %lld, t = %.9g s, particle id %lld: %s\n"
+            "demsph: the last state is in %s (try a smaller fluid.dx, time.cfl or a larger fluid.sound_speed)\n",
+            (long long)fail.step, fail.time, (long long)fail.id, fail.cause, outdir);
+  } else if (rc) {
+    fprintf(stderr, "demsph: %s\n", err.msg);
+  } else {
+    fprintf(stderr, "demsph: results in %s (open fluid.pvd and walls.vtp in ParaView)\n", outdir);
+  }
+  return rc;
+}
+
+int main(int argc, char **argv) {
+  if (argc >= 2 && (!strcmp(argv[1], "--version") || !strcmp(argv[1], "-V"))) {
+    printf("demsph %s (git %s, %s build, OpenMP %d, max %d threads)\n", DEMSPH_VERSION, DEMSPH_GIT_HASH,
+           DEMSPH_BUILD_TYPE, _OPENMP, omp_get_max_threads());
+    return 0;
+  }
+  if (argc >= 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
+    print_help(stdout);
+    return 0;
+  }
+  struct cli_args a;
+  if (parse_args(argc, argv, &a) != 0) return CORE_ERR_USAGE;
+  if (a.threads > 0) omp_set_num_threads(a.threads);
+
+  struct config_case c;
+  struct core_err err;
+  int rc = config_load(a.case_path, a.sets, a.n_sets, &c, &err);
+  if (rc) {
+    fprintf(stderr, "%s\n", err.msg);
+    return rc;
+  }
+  struct sim s;
+  rc = sim_setup(&s, &c, &err);
+  if (rc) {
+    fprintf(stderr, "%s\n", err.msg);
+  } else if (!strcmp(a.command, "check")) {
+    print_check(&s);
+  } else {
+    rc = cmd_run(&a, &c, &s);
+  }
+  sim_free(&s);
+  config_free(&c);
+  return rc;
+}

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The whole test suite: installs missing packages, builds with -Werror, runs
+# every test (unit and case tests) and then the unit tests again under
+# AddressSanitizer + UBSan. This is what .ci/run executes.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+jobs="$(nproc)"
+
+echo "== build (Release, -Werror)"
+bash scripts/build.sh build
+echo "== tests"
+ctest --test-dir build --output-on-failure -j"$jobs"
+
+echo "== build (AddressSanitizer + UBSan, -Werror)"
+bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=Debug -DDEMSPH_SANITIZE=ON
+echo "== unit tests under sanitizers"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure -L unit -j"$jobs"

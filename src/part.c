@@ -1,0 +1,105 @@
+/* part: structure-of-arrays particle stores and lattice filling. */
+#include "part.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+void part_fluid_init(struct part_fluid *p) { memset(p, 0, sizeof *p); }
+
+/* Every double array of the store, in one fixed order: reserve, free and
+ * permute all go through this list so that a new field cannot be forgotten. */
+static void f64_slots(struct part_fluid *p, double **slot[PART_FLUID_N_F64]) {
+  double **list[PART_FLUID_N_F64] = {
+      &p->x,    &p->y,    &p->z,         &p->vx,        &p->vy,   &p->vz,        &p->wx,
+      &p->wy,   &p->wz,   &p->ax,        &p->ay,        &p->az,   &p->mass,      &p->dens,
+      &p->dens_eval,      &p->dens_rate, &p->pres,      &p->pres_wall,           &p->gamma,
+      &p->ggx,  &p->ggy,  &p->ggz,       &p->phi,       &p->nx,   &p->ny,        &p->nz};
+  memcpy(slot, list, sizeof list);
+}
+
+void part_fluid_f64_arrays(struct part_fluid *p, double **a) {
+  double **slot[PART_FLUID_N_F64];
+  f64_slots(p, slot);
+  for (int k = 0; k < PART_FLUID_N_F64; k++) a[k] = *slot[k];
+}
+
+void part_fluid_reserve(struct part_fluid *p, size_t cap) {
+  if (cap <= p->cap) return;
+  double **slot[PART_FLUID_N_F64];
+  f64_slots(p, slot);
+  for (int k = 0; k < PART_FLUID_N_F64; k++) {
+    double *q = core_realloc(*slot[k], cap * sizeof(double));
+    memset(q + p->cap, 0, (cap - p->cap) * sizeof(double));
+    *slot[k] = q;
+  }
+  p->n_nbr = core_realloc(p->n_nbr, cap * sizeof(int32_t));
+  memset(p->n_nbr + p->cap, 0, (cap - p->cap) * sizeof(int32_t));
+  p->id = core_realloc(p->id, cap * sizeof(int64_t));
+  memset(p->id + p->cap, 0, (cap - p->cap) * sizeof(int64_t));
+  p->cap = cap;
+}
+
+void part_fluid_free(struct part_fluid *p) {
+  double *a[PART_FLUID_N_F64];
+  part_fluid_f64_arrays(p, a);
+  for (int k = 0; k < PART_FLUID_N_F64; k++) free(a[k]);
+  free(p->n_nbr);
+  free(p->id);
+  part_fluid_init(p);
+}
+
+void part_fluid_permute(struct part_fluid *p, const uint32_t *perm, double *scratch) {
+  const size_t n = p->n;
+  double *a[PART_FLUID_N_F64];
+  part_fluid_f64_arrays(p, a);
+  for (int k = 0; k < PART_FLUID_N_F64; k++) {
+    double *src = a[k];
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) scratch[i] = src[perm[i]];
+    memcpy(src, scratch, n * sizeof(double));
+  }
+  /* ids and neighbour counts through the same scratch, 8 bytes at a time */
+  int64_t *ids = (int64_t *)(void *)scratch;
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < n; i++) ids[i] = p->id[perm[i]];
+  memcpy(p->id, ids, n * sizeof(int64_t));
+  int32_t *cnt = (int32_t *)(void *)scratch;
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < n; i++) cnt[i] = p->n_nbr[perm[i]];
+  memcpy(p->n_nbr, cnt, n * sizeof(int32_t));
+}
+
+static int inside_earlier_region(const struct geom *regions, int obj, const double x[3]) {
+  for (int k = 0; k < obj; k++)
+    if (geom_phi_object(regions, k, x, NULL) > 0.0) return 1;
+  return 0;
+}
+
+size_t part_fluid_fill_lattice(struct part_fluid *p, const struct geom *regions, int obj,
+                               const struct geom *walls, const double lo[3], const double hi[3],
+                               double dx, double wall_clearance, const double velocity[3]) {
+  long nx = (long)floor((hi[0] - lo[0]) / dx + 1e-9);
+  long ny = (long)floor((hi[1] - lo[1]) / dx + 1e-9);
+  long nz = (long)floor((hi[2] - lo[2]) / dx + 1e-9);
+  size_t added = 0;
+  for (long k = 0; k < nz; k++)
+    for (long j = 0; j < ny; j++)
+      for (long i = 0; i < nx; i++) {
+        double x[3] = {lo[0] + (i + 0.5) * dx, lo[1] + (j + 0.5) * dx, lo[2] + (k + 0.5) * dx};
+        if (geom_phi_object(regions, obj, x, NULL) <= 0.0) continue;
+        if (geom_phi(walls, x, NULL, NULL) < wall_clearance) continue;
+        if (inside_earlier_region(regions, obj, x)) continue;
+        if (p->n == p->cap) part_fluid_reserve(p, p->cap ? 2 * p->cap : 1024);
+        size_t a = p->n++;
+        p->x[a] = x[0];
+        p->y[a] = x[1];
+        p->z[a] = x[2];
+        p->vx[a] = p->wx[a] = velocity[0];
+        p->vy[a] = p->wy[a] = velocity[1];
+        p->vz[a] = p->wz[a] = velocity[2];
+        p->id[a] = (int64_t)a;
+        added++;
+      }
+  p->n_local = p->n;
+  return added;
+}

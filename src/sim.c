@@ -1,0 +1,336 @@
+/* sim: set-up of the state from a case and the kick–drift–kick step. */
+#define _POSIX_C_SOURCE 200809L
+#include "sim.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+const char *sim_dt_limit_name(enum sim_dt_limit l) {
+  switch (l) {
+  case SIM_DT_CFL: return "cfl";
+  case SIM_DT_FORCE: return "force";
+  case SIM_DT_VISCOUS: return "viscous";
+  case SIM_DT_MAX: return "dt_max";
+  case SIM_DT_OUTPUT: return "output";
+  }
+  return "?";
+}
+
+static double gravity_norm(const double g[3]) { return sqrt(vec3_dot(g, g)); }
+
+/* Height of x against gravity (the "up" coordinate); 0 without gravity. */
+static double height_of(const double g[3], double x, double y, double z) {
+  const double gn = gravity_norm(g);
+  if (gn == 0.0) return 0.0;
+  return -(g[0] * x + g[1] * y + g[2] * z) / gn;
+}
+
+static int domain_bounds(const struct config_case *cfg, double lo[3], double hi[3], struct core_err *err) {
+  if (cfg->has_domain) {
+    memcpy(lo, cfg->domain_lo, sizeof(double) * 3);
+    memcpy(hi, cfg->domain_hi, sizeof(double) * 3);
+    return CORE_OK;
+  }
+  if (geom_bounds(&cfg->walls, lo, hi) != 0)
+    return core_fail(err, CORE_ERR_INPUT,
+                     "%s: walls: the walls do not enclose a bounded domain; add `domain: {min: [..], max: [..]}`",
+                     cfg->path);
+  return CORE_OK;
+}
+
+/* Region box clipped to the domain: where the lattice of that region lives. */
+static int region_box(const struct config_case *cfg, int r, const double dlo[3], const double dhi[3],
+                      double lo[3], double hi[3]) {
+  double rlo[3], rhi[3];
+  int bounded = geom_bounds_object(&cfg->fluid.regions, r, rlo, rhi) == 0;
+  for (int d = 0; d < 3; d++) {
+    lo[d] = bounded ? fmax(rlo[d], dlo[d]) : dlo[d];
+    hi[d] = bounded ? fmin(rhi[d], dhi[d]) : dhi[d];
+    if (!(hi[d] > lo[d])) return -1;
+  }
+  return 0;
+}
+
+/* Upper bound of the memory the case needs, before anything is allocated, so
+ * that an absurd Δx is refused with the estimate instead of attempted. */
+static int check_memory(const struct config_case *cfg, const double dlo[3], const double dhi[3],
+                        double h, struct core_err *err) {
+  const double dx = cfg->fluid.dx;
+  double n_part = 0.0;
+  for (int r = 0; r < cfg->fluid.regions.n_obj; r++) {
+    double lo[3], hi[3];
+    if (region_box(cfg, r, dlo, dhi, lo, hi) != 0) continue;
+    n_part += ((hi[0] - lo[0]) / dx) * ((hi[1] - lo[1]) / dx) * ((hi[2] - lo[2]) / dx);
+  }
+  const double vol = (dhi[0] - dlo[0] + 4 * h) * (dhi[1] - dlo[1] + 4 * h) * (dhi[2] - dlo[2] + 4 * h);
+  const double gdx = cfg->fluid.gamma_grid_dx > 0 ? cfg->fluid.gamma_grid_dx : 0.5 * h;
+  const double n_cell = vol / (8 * h * h * h);
+  const double n_gamma = cfg->fluid.gamma_grid_dx < 0 ? 0.0 : vol / (gdx * gdx * gdx);
+  const double bytes = n_part * (PART_FLUID_BYTES + 16) + n_cell * 4 + n_gamma * 8;
+  const double avail = (double)sysconf(_SC_PHYS_PAGES) * (double)sysconf(_SC_PAGE_SIZE);
+  if (avail > 0 && bytes > 0.8 * avail)
+    return core_fail(err, CORE_ERR_MEMORY,
+                     "%s: fluid.dx: the case needs about %.3g GB (%.3g particles at most, %.3g γ grid "
+                     "nodes) but this machine has %.3g GB; use a larger fluid.dx",
+                     cfg->path, bytes / 1e9, n_part, n_gamma, avail / 1e9);
+  return CORE_OK;
+}
+
+/* Places every region's particles on its lattice; starts[r] is the index of
+ * region r's first particle (starts[n_regions] = total). */
+static int fill_liquid(struct sim *s, size_t *starts, struct core_err *err) {
+  const struct config_case *cfg = s->cfg;
+  const struct config_fluid *fl = &cfg->fluid;
+  struct part_fluid *p = &s->fluid;
+  const double clearance = 0.5 * fl->dx * (1.0 - 1e-6);
+  for (int r = 0; r < fl->regions.n_obj; r++) {
+    double lo[3], hi[3];
+    size_t added = 0;
+    starts[r] = p->n;
+    if (region_box(cfg, r, s->domain_lo, s->domain_hi, lo, hi) == 0)
+      added = part_fluid_fill_lattice(p, &fl->regions, r, &cfg->walls, lo, hi, fl->dx, clearance,
+                                      fl->region_velocity[r]);
+    if (added == 0)
+      return core_fail(err, CORE_ERR_INPUT,
+                       "%s: fluid.regions.%d: no liquid particle fits inside this region and the walls "
+                       "(dx = %g m)",
+                       cfg->path, r, fl->dx);
+  }
+  starts[fl->regions.n_obj] = p->n;
+  return CORE_OK;
+}
+
+/* Hydrostatic start (method.md §2): each region's free surface lies Δx/2 above
+ * its top particle; the density comes from the EOS inverted at the depth and
+ * the mass is that density times Δx³, so the liquid starts at rest. */
+static void set_initial_density(struct sim *s, const size_t *starts) {
+  const struct config_case *cfg = s->cfg;
+  const struct config_fluid *fl = &cfg->fluid;
+  struct part_fluid *p = &s->fluid;
+  const double gn = gravity_norm(cfg->gravity);
+  for (int r = 0; r < fl->regions.n_obj; r++) {
+    double top = -INFINITY;
+    for (size_t a = starts[r]; a < starts[r + 1]; a++)
+      top = fmax(top, height_of(cfg->gravity, p->x[a], p->y[a], p->z[a]));
+    top += 0.5 * fl->dx;
+    for (size_t a = starts[r]; a < starts[r + 1]; a++) {
+      double rho = fl->density;
+      if (fl->hydrostatic_init && gn > 0.0) {
+        const double depth = top - height_of(cfg->gravity, p->x[a], p->y[a], p->z[a]);
+        rho = sph_eos_density(&s->sph, fl->density * gn * depth);
+      }
+      p->dens[a] = p->dens_eval[a] = rho;
+      p->mass[a] = rho * fl->dx * fl->dx * fl->dx;
+    }
+  }
+}
+
+/* Liquid height along gravity and the largest initial speed give c0 >= 10 U_max. */
+static int choose_sound_speed(struct sim *s, struct core_err *err) {
+  const struct config_case *cfg = s->cfg;
+  const struct part_fluid *p = &s->fluid;
+  double hmin = INFINITY, hmax = -INFINITY, vmax = 0.0;
+  for (size_t a = 0; a < p->n_local; a++) {
+    const double ht = height_of(cfg->gravity, p->x[a], p->y[a], p->z[a]);
+    hmin = fmin(hmin, ht);
+    hmax = fmax(hmax, ht);
+    vmax = fmax(vmax, sqrt(p->vx[a] * p->vx[a] + p->vy[a] * p->vy[a] + p->vz[a] * p->vz[a]));
+  }
+  s->fluid_height = hmax - hmin + cfg->fluid.dx;
+  if (cfg->fluid.sound_speed > 0.0) {
+    s->sph.c0 = cfg->fluid.sound_speed;
+  } else {
+    const double u_max = fmax(sqrt(2.0 * gravity_norm(cfg->gravity) * s->fluid_height), vmax);
+    if (!(u_max > 0.0))
+      return core_fail(err, CORE_ERR_INPUT,
+                       "%s: fluid.sound_speed: cannot derive c0 without gravity or initial motion; set "
+                       "fluid.sound_speed",
+                       cfg->path);
+    s->sph.c0 = cfg->fluid.sound_speed_factor * u_max;
+  }
+  s->sph.eos_b = cfg->fluid.density * s->sph.c0 * s->sph.c0 / cfg->fluid.eos_gamma;
+  return CORE_OK;
+}
+
+static void set_params(struct sim *s) {
+  const struct config_case *cfg = s->cfg;
+  const struct config_fluid *fl = &cfg->fluid;
+  struct sph_params *prm = &s->sph;
+  kernel_init(&prm->kern, fl->kernel, fl->h_factor * fl->dx);
+  prm->dx = fl->dx;
+  prm->rho0 = fl->density;
+  prm->eos_gamma = fl->eos_gamma;
+  prm->mu = fl->viscosity;
+  prm->alpha = fl->alpha;
+  prm->delta = fl->density_method == DENSITY_SUMMATION ? 0.0 : fl->delta;
+  prm->no_slip = fl->wall_shear == WALL_NO_SLIP;
+  prm->pressure_floor = fl->pressure_floor;
+  prm->summation = fl->density_method == DENSITY_SUMMATION;
+  memcpy(prm->gravity, cfg->gravity, sizeof prm->gravity);
+  prm->guard = fl->wall_guard * fl->dx;
+  /* c0 and eos_b follow once the liquid is placed (choose_sound_speed) */
+}
+
+/* Forces and extremes of the current positions (after a drift or at t = 0). */
+static void evaluate(struct sim *s) {
+  struct part_fluid *p = &s->fluid;
+  if (s->sph.summation) {
+    sph_density_summation(&s->sph, &s->grid, p);
+    memcpy(p->dens, p->dens_eval, p->n_local * sizeof(double));
+  }
+  sph_pressure(&s->sph, p);
+  sph_forces(&s->sph, &s->grid, p, s->grid.scratch, &s->ext);
+}
+
+double sim_dt_from_limits(struct sim *s) {
+  const struct config_case *cfg = s->cfg;
+  const double h = s->sph.kern.h;
+  s->dt_limits[SIM_DT_CFL] = cfg->time.cfl * h / (s->sph.c0 + s->ext.max_speed);
+  s->dt_limits[SIM_DT_FORCE] = s->ext.max_acc > 0.0 ? cfg->time.force_factor * sqrt(h / s->ext.max_acc) : INFINITY;
+  s->dt_limits[SIM_DT_VISCOUS] = s->sph.mu > 0.0 ? cfg->time.visc_factor * h * h * s->sph.rho0 / s->sph.mu : INFINITY;
+  double dt = INFINITY;
+  for (int l = SIM_DT_CFL; l <= SIM_DT_VISCOUS; l++)
+    if (s->dt_limits[l] < dt) {
+      dt = s->dt_limits[l];
+      s->dt_limit = (enum sim_dt_limit)l;
+    }
+  if (cfg->time.dt_max > 0.0 && cfg->time.dt_max < dt) {
+    dt = cfg->time.dt_max;
+    s->dt_limit = SIM_DT_MAX;
+  }
+  s->dt = dt;
+  return dt;
+}
+
+int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err) {
+  memset(s, 0, sizeof *s);
+  s->cfg = cfg;
+  part_fluid_init(&s->fluid);
+  if (!cfg->fluid.present)
+    return core_fail(err, CORE_ERR_INPUT, "%s: fluid: the case has no liquid; nothing to simulate", cfg->path);
+  int rc = domain_bounds(cfg, s->domain_lo, s->domain_hi, err);
+  if (rc) return rc;
+  set_params(s);
+  const double h = s->sph.kern.h;
+  if ((rc = check_memory(cfg, s->domain_lo, s->domain_hi, h, err))) return rc;
+  size_t *starts = core_alloc((size_t)(cfg->fluid.regions.n_obj + 1) * sizeof(size_t));
+  rc = fill_liquid(s, starts, err);
+  if (!rc) rc = choose_sound_speed(s, err);
+  if (!rc) set_initial_density(s, starts);
+  free(starts);
+  if (rc) return rc;
+
+  const double gdx = cfg->fluid.gamma_grid_dx == 0.0 ? 0.5 * h : cfg->fluid.gamma_grid_dx;
+  if ((rc = geom_gamma_build(&s->gamma, &cfg->walls, &s->sph.kern, gdx > 0 ? gdx : 0.0, s->domain_lo,
+                             s->domain_hi, err)))
+    return rc;
+  if ((rc = nbr_grid_init(&s->grid, s->domain_lo, s->domain_hi, s->sph.kern.support, err))) return rc;
+
+  struct part_fluid *p = &s->fluid;
+  sph_sample_walls(&s->gamma, &cfg->walls, p);
+  long bad = nbr_sort_fluid(&s->grid, p);
+  CORE_ASSERT(bad < 0); /* lattice points lie inside the domain by construction */
+  evaluate(s);
+  sim_dt_from_limits(s);
+  return CORE_OK;
+}
+
+void sim_free(struct sim *s) {
+  part_fluid_free(&s->fluid);
+  nbr_grid_free(&s->grid);
+  geom_gamma_free(&s->gamma);
+  memset(s, 0, sizeof *s);
+}
+
+size_t sim_bytes(const struct sim *s) {
+  return s->fluid.cap * PART_FLUID_BYTES + nbr_grid_bytes(&s->grid) + geom_gamma_bytes(&s->gamma);
+}
+
+static int fail_at(struct sim *s, struct sim_failure *fail, long a, const char *cause) {
+  fail->step = s->step;
+  fail->time = s->t;
+  fail->id = a >= 0 ? s->fluid.id[a] : -1;
+  snprintf(fail->cause, sizeof fail->cause, "%s", cause);
+  return CORE_ERR_UNSTABLE;
+}
+
+/* First owned particle with a non-finite or non-positive state, or -1. */
+static long first_broken(const struct part_fluid *p) {
+  const size_t n = p->n_local;
+  size_t first = n;
+#pragma omp parallel for schedule(static) reduction(min : first)
+  for (size_t a = 0; a < n; a++) {
+    const double sum = p->x[a] + p->y[a] + p->z[a] + p->vx[a] + p->vy[a] + p->vz[a];
+    if (!isfinite(sum) || !(p->dens[a] > 0.0) || !isfinite(p->dens[a]))
+      if (a < first) first = a;
+  }
+  return first < n ? (long)first : -1;
+}
+
+int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
+  struct part_fluid *p = &s->fluid;
+  const size_t n = p->n_local;
+  const double dt = fmin(s->dt, dt_cap), half = 0.5 * dt;
+  char why[400];
+  /* kick (half step) and drift */
+#pragma omp parallel for schedule(static)
+  for (size_t a = 0; a < n; a++) {
+    p->vx[a] += half * p->ax[a];
+    p->vy[a] += half * p->ay[a];
+    p->vz[a] += half * p->az[a];
+    p->dens[a] += half * p->dens_rate[a];
+    p->x[a] += dt * p->vx[a];
+    p->y[a] += dt * p->vy[a];
+    p->z[a] += dt * p->vz[a];
+  }
+  sph_sample_walls(&s->gamma, &s->cfg->walls, p);
+  long outside = -1;
+  s->wall_clamps += sph_wall_guard(&s->sph, &s->gamma, &s->cfg->walls, p, &outside);
+  if (outside >= 0) {
+    s->lost++;
+    snprintf(why, sizeof why, "particle crossed a wall (distance %.3g m outside) at (%.6g, %.6g, %.6g)",
+             -p->phi[outside], p->x[outside], p->y[outside], p->z[outside]);
+    return fail_at(s, fail, outside, why);
+  }
+  long bad = nbr_sort_fluid(&s->grid, p);
+  if (bad >= 0) {
+    s->lost++;
+    snprintf(why, sizeof why, "particle left the domain box at (%.6g, %.6g, %.6g)", p->x[bad], p->y[bad],
+             p->z[bad]);
+    return fail_at(s, fail, bad, why);
+  }
+  /* evaluate forces at the predicted end-of-step velocity and density */
+#pragma omp parallel for schedule(static)
+  for (size_t a = 0; a < n; a++) {
+    p->wx[a] = p->vx[a] + half * p->ax[a];
+    p->wy[a] = p->vy[a] + half * p->ay[a];
+    p->wz[a] = p->vz[a] + half * p->az[a];
+    p->dens_eval[a] = p->dens[a] + half * p->dens_rate[a];
+  }
+  evaluate(s);
+  /* second half kick */
+#pragma omp parallel for schedule(static)
+  for (size_t a = 0; a < n; a++) {
+    p->vx[a] += half * p->ax[a];
+    p->vy[a] += half * p->ay[a];
+    p->vz[a] += half * p->az[a];
+    p->dens[a] += half * p->dens_rate[a];
+  }
+  s->t += dt;
+  s->step++;
+  long broken = first_broken(p);
+  if (broken >= 0) {
+    snprintf(why, sizeof why, "non-finite or non-positive state (density %.6g kg/m^3, speed %.6g m/s)",
+             p->dens[broken],
+             sqrt(p->vx[broken] * p->vx[broken] + p->vy[broken] * p->vy[broken] + p->vz[broken] * p->vz[broken]));
+    return fail_at(s, fail, broken, why);
+  }
+  const double next = sim_dt_from_limits(s);
+  if (!(next >= s->cfg->time.dt_min)) {
+    snprintf(why, sizeof why, "time step collapsed to %.3g s (limit %s) below time.dt_min = %.3g s", next,
+             sim_dt_limit_name(s->dt_limit), s->cfg->time.dt_min);
+    return fail_at(s, fail, -1, why);
+  }
+  return CORE_OK;
+}

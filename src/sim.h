@@ -1,0 +1,72 @@
+/* sim: owns the state and advances it (method.md §7): set-up from a case,
+ * kick–drift–kick steps with adaptive dt, and the run loop with its outputs. */
+#ifndef DEMSPH_SIM_H
+#define DEMSPH_SIM_H
+
+#include <stdint.h>
+
+#include "config.h"
+#include "core.h"
+#include "geom.h"
+#include "nbr.h"
+#include "part.h"
+#include "sph.h"
+
+/* Which limit set the time step. */
+enum sim_dt_limit { SIM_DT_CFL = 0, SIM_DT_FORCE, SIM_DT_VISCOUS, SIM_DT_MAX, SIM_DT_OUTPUT };
+const char *sim_dt_limit_name(enum sim_dt_limit l);
+
+/* Why a run stopped early. */
+struct sim_failure {
+  int64_t step;
+  double time;
+  int64_t id;         /* particle id, -1 if none */
+  char cause[512];
+};
+
+struct sim {
+  const struct config_case *cfg;
+  struct sph_params sph;
+  struct geom_gamma gamma;  /* γ of the walls for the liquid's kernel */
+  struct part_fluid fluid;
+  struct nbr_grid grid;
+  double domain_lo[3], domain_hi[3];
+  double fluid_height;      /* initial liquid height along gravity [m] (for c0) */
+  double t;                 /* simulated time [s] */
+  double dt;                /* next step size [s] (from the limiters) */
+  enum sim_dt_limit dt_limit;
+  double dt_limits[3];      /* CFL, force and viscous limits of the last step [s] */
+  int64_t step;
+  uint64_t wall_clamps;     /* clamps since the start */
+  uint64_t lost;            /* particles lost (a run stops at the first) */
+  struct sph_extremes ext;  /* from the last force sweep */
+};
+
+/* Builds the state from a validated case: walls, γ, liquid on its lattice with
+ * hydrostatic density, c0, the neighbour grid, and the forces at t = 0. */
+int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err);
+void sim_free(struct sim *s);
+
+/* One step of size min(s->dt, dt_cap). Returns CORE_OK or CORE_ERR_UNSTABLE
+ * with *fail filled in. */
+int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail);
+
+/* Memory held by the state [bytes], and the estimate per liquid particle. */
+size_t sim_bytes(const struct sim *s);
+
+/* Time-step limits for the current extremes; returns the smallest. */
+double sim_dt_from_limits(struct sim *s);
+
+/* --- running a case to its end with outputs (sim_run.c) --- */
+struct sim_observer {
+  /* called after every step; may be NULL */
+  void (*on_step)(void *ctx, const struct sim *s, double steps_per_s);
+  void *ctx;
+  FILE *log; /* run log lines go here (and to run.log) */
+};
+/* Runs to cfg->time.end writing into outdir (which must exist): walls.vtp,
+ * fluid_NNNNNN.vtp + fluid.pvd, diagnostics.csv, probes.csv, run.log. */
+int sim_run(struct sim *s, const char *outdir, const struct sim_observer *obs, struct sim_failure *fail,
+            struct core_err *err);
+
+#endif

@@ -1,0 +1,221 @@
+/* sim_run: the run loop — steps to the end time, writes outputs on schedule,
+ * and stops with the last state written when the run goes unstable. */
+#define _POSIX_C_SOURCE 200809L
+#include <omp.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "diag.h"
+#include "io.h"
+#include "sim.h"
+#include "version.h"
+
+/* Everything the run loop writes, kept together. */
+struct run_out {
+  const char *dir;
+  FILE *log_file;
+  FILE *log_echo;
+  struct io_pvd pvd;
+  struct io_csv diag;
+  struct io_csv probes;
+  int frame;
+  uint64_t clamps_at_last_row;
+  char comment[256];
+};
+
+static void run_log(struct run_out *o, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void run_log(struct run_out *o, const char *fmt, ...) {
+  FILE *dst[2] = {o->log_file, o->log_echo};
+  for (int k = 0; k < 2; k++) {
+    if (!dst[k]) continue;
+    va_list ap;
+    va_start(ap, fmt);
+    vfprintf(dst[k], fmt, ap);
+    va_end(ap);
+    fputc('\n', dst[k]);
+    fflush(dst[k]);
+  }
+}
+
+static void path_join(char *out, size_t len, const char *dir, const char *name) {
+  snprintf(out, len, "%s/%s", dir, name);
+}
+
+static int write_walls(const struct sim *s, struct run_out *o, struct core_err *err) {
+  const struct config_case *cfg = s->cfg;
+  const double dx = cfg->output.walls_dx > 0 ? cfg->output.walls_dx : 0.5 * cfg->fluid.dx;
+  double lo[3], hi[3];
+  for (int d = 0; d < 3; d++) {
+    lo[d] = s->domain_lo[d] - 2 * dx;
+    hi[d] = s->domain_hi[d] + 2 * dx;
+  }
+  struct geom_surface surf;
+  geom_surface_extract(&cfg->walls, lo, hi, dx, &surf);
+  char path[4200];
+  path_join(path, sizeof path, o->dir, "walls.vtp");
+  int rc = io_write_vtp_surface(path, surf.n_vert, surf.xyz, surf.n_tri, surf.tri, o->comment, err);
+  geom_surface_free(&surf);
+  return rc;
+}
+
+static int write_frame(const struct sim *s, struct run_out *o, struct core_err *err) {
+  const struct part_fluid *p = &s->fluid;
+  const struct io_field fields[] = {
+      {"id", IO_I64, 1, {p->id, NULL, NULL}, 0},
+      {"velocity", IO_F64, 3, {p->vx, p->vy, p->vz}, 0},
+      {"pressure", IO_F64, 1, {p->pres, NULL, NULL}, 0},
+      {"density", IO_F64, 1, {p->dens, NULL, NULL}, 0},
+      {"mass", IO_F64, 1, {p->mass, NULL, NULL}, 0},
+      {"gamma", IO_F64, 1, {p->gamma, NULL, NULL}, 0},
+      {"wall_distance", IO_F64, 1, {p->phi, NULL, NULL}, 0},
+      {"neighbours", IO_I32, 1, {p->n_nbr, NULL, NULL}, 0},
+  };
+  char name[64], path[4200];
+  snprintf(name, sizeof name, "fluid_%06d.vtp", o->frame);
+  path_join(path, sizeof path, o->dir, name);
+  int rc = io_write_vtp_points(path, p->n_local, p->x, p->y, p->z, fields, (int)(sizeof fields / sizeof fields[0]),
+                               o->comment, err);
+  if (rc) return rc;
+  o->frame++;
+  return io_pvd_add(&o->pvd, s->t, name, err);
+}
+
+static void probe_row(const struct sim *s, struct run_out *o) {
+  const struct config_case *cfg = s->cfg;
+  char row[8192];
+  size_t len = (size_t)snprintf(row, sizeof row, "%.9g", s->t);
+  for (int k = 0; k < cfg->n_probes && len < sizeof row - 128; k++) {
+    struct diag_probe_value v;
+    int ok = diag_probe_sample(&s->fluid, &s->grid, &s->sph.kern, cfg->probes[k].point, &v) == 0;
+    switch (cfg->probes[k].quantity) {
+    case PROBE_PRESSURE: len += (size_t)snprintf(row + len, sizeof row - len, ",%.9g", ok ? v.pressure : NAN); break;
+    case PROBE_DENSITY: len += (size_t)snprintf(row + len, sizeof row - len, ",%.9g", ok ? v.density : NAN); break;
+    case PROBE_VELOCITY:
+      for (int d = 0; d < 3; d++)
+        len += (size_t)snprintf(row + len, sizeof row - len, ",%.9g", ok ? v.velocity[d] : NAN);
+      break;
+    }
+  }
+  io_csv_row(&o->probes, "%s", row);
+}
+
+static int write_output(const struct sim *s, struct run_out *o, struct core_err *err) {
+  const struct config_case *cfg = s->cfg;
+  struct diag_fluid d;
+  diag_fluid_compute(&s->fluid, cfg->output.front_axis, cfg->output.front_sign, cfg->output.front_min_neighbours, &d);
+  io_csv_row(&o->diag, "%lld,%.9g,%.6g,%zu,%.9g,%.9g,%.9g,%.9g,%.6g,%.9g,%llu,%llu,%.9g,%.9g,%.9g,%s",
+             (long long)s->step, s->t, s->dt, d.n, d.ke, d.mom[0], d.mom[1], d.mom[2], d.max_speed, d.front,
+             (unsigned long long)(s->wall_clamps - o->clamps_at_last_row), (unsigned long long)s->lost,
+             d.rho_min, d.rho_max, d.p_max, sim_dt_limit_name(s->dt_limit));
+  o->clamps_at_last_row = s->wall_clamps;
+  int rc = io_csv_flush(&o->diag, err);
+  if (!rc && cfg->n_probes > 0) {
+    probe_row(s, o);
+    rc = io_csv_flush(&o->probes, err);
+  }
+  if (!rc && cfg->output.vtk) rc = write_frame(s, o, err);
+  return rc;
+}
+
+static void probes_header(const struct config_case *cfg, struct io_csv *csv, const char *path) {
+  char header[8192];
+  size_t len = (size_t)snprintf(header, sizeof header, "time");
+  for (int k = 0; k < cfg->n_probes && len < sizeof header - 256; k++) {
+    const char *nm = cfg->probes[k].name;
+    if (cfg->probes[k].quantity == PROBE_VELOCITY)
+      len += (size_t)snprintf(header + len, sizeof header - len, ",%s_vx,%s_vy,%s_vz", nm, nm, nm);
+    else
+      len += (size_t)snprintf(header + len, sizeof header - len, ",%s", nm);
+  }
+  io_csv_init(csv, path, header);
+}
+
+static int open_outputs(const struct sim *s, struct run_out *o, const char *outdir, FILE *echo,
+                        struct core_err *err) {
+  const struct config_case *cfg = s->cfg;
+  char path[4200];
+  memset(o, 0, sizeof *o);
+  o->dir = outdir;
+  o->log_echo = echo;
+  snprintf(o->comment, sizeof o->comment, "demsph %s (%s) case %s hash %016llx", DEMSPH_VERSION, DEMSPH_GIT_HASH,
+           cfg->name, (unsigned long long)cfg->hash);
+  path_join(path, sizeof path, outdir, "run.log");
+  o->log_file = fopen(path, "w");
+  if (!o->log_file) return core_fail(err, CORE_ERR_IO, "%s: cannot write", path);
+  path_join(path, sizeof path, outdir, "fluid.pvd");
+  io_pvd_init(&o->pvd, path);
+  path_join(path, sizeof path, outdir, "diagnostics.csv");
+  io_csv_init(&o->diag, path,
+              "step,time,dt,n_fluid,ke_fluid,mom_x,mom_y,mom_z,max_speed,front_fluid,wall_clamps,lost,"
+              "rho_min,rho_max,p_max,dt_limit");
+  path_join(path, sizeof path, outdir, "probes.csv");
+  probes_header(cfg, &o->probes, path);
+  return CORE_OK;
+}
+
+static void close_outputs(struct run_out *o) {
+  if (o->log_file) fclose(o->log_file);
+  io_pvd_free(&o->pvd);
+  io_csv_free(&o->diag);
+  io_csv_free(&o->probes);
+}
+
+static void log_header(const struct sim *s, struct run_out *o) {
+  const struct config_case *cfg = s->cfg;
+  run_log(o, "demsph %s (git %s, %s build), %d threads", DEMSPH_VERSION, DEMSPH_GIT_HASH, DEMSPH_BUILD_TYPE,
+          omp_get_max_threads());
+  run_log(o, "case %s (%s), hash %016llx", cfg->name, cfg->path, (unsigned long long)cfg->hash);
+  run_log(o, "liquid: %zu particles, dx = %g m, h = %g m, c0 = %g m/s, height %g m", s->fluid.n_local,
+          s->sph.dx, s->sph.kern.h, s->sph.c0, s->fluid_height);
+  run_log(o, "dt = %.3g s set by %s (cfl %.3g, force %.3g, viscous %.3g)", s->dt, sim_dt_limit_name(s->dt_limit),
+          s->dt_limits[SIM_DT_CFL], s->dt_limits[SIM_DT_FORCE], s->dt_limits[SIM_DT_VISCOUS]);
+  run_log(o, "gamma: residual grid %zu nodes, built in %.2f s; memory %.1f MB", s->gamma.n_residual_nodes,
+          s->gamma.build_seconds, (double)sim_bytes(s) / 1e6);
+}
+
+int sim_run(struct sim *s, const char *outdir, const struct sim_observer *obs, struct sim_failure *fail,
+            struct core_err *err) {
+  const struct config_case *cfg = s->cfg;
+  struct run_out o;
+  int rc = open_outputs(s, &o, outdir, obs ? obs->log : NULL, err);
+  if (!rc) rc = write_walls(s, &o, err);
+  if (!rc) {
+    log_header(s, &o);
+    rc = write_output(s, &o, err);
+  }
+  const double end = cfg->time.end, interval = cfg->output.interval;
+  double next_out = interval;
+  const double t0 = core_time();
+  int64_t steps0 = s->step;
+  while (!rc && s->t < end * (1.0 - 1e-12)) {
+    const double cap = fmin(next_out, end) - s->t;
+    rc = sim_step(s, cap, fail);
+    if (rc) {
+      run_log(&o, "UNSTABLE at step %lld, t = %.9g s, particle %lld: %s", (long long)fail->step, fail->time,
+              (long long)fail->id, fail->cause);
+      struct core_err werr;
+      if (write_output(s, &o, &werr)) run_log(&o, "could not write the last state: %s", werr.msg);
+      break;
+    }
+    const int at_output = s->t >= next_out * (1.0 - 1e-12) || s->t >= end * (1.0 - 1e-12);
+    const int at_limit = cfg->time.max_steps > 0 && s->step >= cfg->time.max_steps;
+    if (at_output || at_limit) {
+      rc = write_output(s, &o, err);
+      while (next_out <= s->t * (1.0 + 1e-12)) next_out += interval;
+    }
+    if (obs && obs->on_step) {
+      const double el = core_time() - t0;
+      obs->on_step(obs->ctx, s, el > 0 ? (double)(s->step - steps0) / el : 0.0);
+    }
+    if (at_limit) break;
+  }
+  if (!rc) {
+    const double el = core_time() - t0;
+    run_log(&o, "done: %lld steps, t = %.6g s, %.1f s wall, %.3g particle-steps/s, %llu wall clamps",
+            (long long)s->step, s->t, el, el > 0 ? (double)(s->step - steps0) * (double)s->fluid.n_local / el : 0.0,
+            (unsigned long long)s->wall_clamps);
+  }
+  close_outputs(&o);
+  return rc;
+}

@@ -1,0 +1,208 @@
+/* sph: wall sampling, equation of state and the pair sweep of the liquid. */
+#include "sph.h"
+
+#include <string.h>
+
+#include "sph_iact.h"
+
+void sph_sample_walls(const struct geom_gamma *gg, const struct geom *walls, struct part_fluid *p) {
+  const size_t n = p->n_local;
+#pragma omp parallel for schedule(static)
+  for (size_t a = 0; a < n; a++) {
+    const double x[3] = {p->x[a], p->y[a], p->z[a]};
+    struct geom_wall_sample s;
+    geom_gamma_sample(gg, walls, x, &s);
+    p->phi[a] = s.phi;
+    p->nx[a] = s.n[0];
+    p->ny[a] = s.n[1];
+    p->nz[a] = s.n[2];
+    p->gamma[a] = s.gamma;
+    p->ggx[a] = s.grad_gamma[0];
+    p->ggy[a] = s.grad_gamma[1];
+    p->ggz[a] = s.grad_gamma[2];
+  }
+}
+
+/* Puts particle a back at the guard distance along the wall normal and removes
+ * the wall-ward part of both its velocities (walls are static in this issue). */
+static void guard_one(const struct sph_params *prm, struct part_fluid *p, size_t a) {
+  const double push = prm->guard - p->phi[a];
+  const double n[3] = {p->nx[a], p->ny[a], p->nz[a]};
+  p->x[a] += push * n[0];
+  p->y[a] += push * n[1];
+  p->z[a] += push * n[2];
+  const double vn = p->vx[a] * n[0] + p->vy[a] * n[1] + p->vz[a] * n[2];
+  if (vn < 0.0) {
+    p->vx[a] -= vn * n[0];
+    p->vy[a] -= vn * n[1];
+    p->vz[a] -= vn * n[2];
+  }
+  const double wn = p->wx[a] * n[0] + p->wy[a] * n[1] + p->wz[a] * n[2];
+  if (wn < 0.0) {
+    p->wx[a] -= wn * n[0];
+    p->wy[a] -= wn * n[1];
+    p->wz[a] -= wn * n[2];
+  }
+}
+
+size_t sph_wall_guard(const struct sph_params *prm, const struct geom_gamma *gg, const struct geom *walls,
+                      struct part_fluid *p, long *outside) {
+  const size_t n = p->n_local;
+  size_t clamped = 0;
+  size_t first_out = n;
+#pragma omp parallel for schedule(static) reduction(+ : clamped) reduction(min : first_out)
+  for (size_t a = 0; a < n; a++) {
+    if (!(p->phi[a] < prm->guard)) continue; /* NaN positions are caught elsewhere */
+    if (p->phi[a] < 0.0) {
+      if (a < first_out) first_out = a;
+      continue;
+    }
+    guard_one(prm, p, a);
+    const double x[3] = {p->x[a], p->y[a], p->z[a]};
+    struct geom_wall_sample s;
+    geom_gamma_sample(gg, walls, x, &s);
+    p->phi[a] = s.phi;
+    p->nx[a] = s.n[0];
+    p->ny[a] = s.n[1];
+    p->nz[a] = s.n[2];
+    p->gamma[a] = s.gamma;
+    p->ggx[a] = s.grad_gamma[0];
+    p->ggy[a] = s.grad_gamma[1];
+    p->ggz[a] = s.grad_gamma[2];
+    clamped++;
+  }
+  *outside = first_out < n ? (long)first_out : -1;
+  return clamped;
+}
+
+static inline double ratio_pow(double r, double gamma) {
+  if (gamma == 7.0) {
+    const double r2 = r * r, r4 = r2 * r2;
+    return r4 * r2 * r;
+  }
+  return pow(r, gamma);
+}
+
+double sph_eos_pressure(const struct sph_params *prm, double rho) {
+  double p = prm->eos_b * (ratio_pow(rho / prm->rho0, prm->eos_gamma) - 1.0);
+  if (prm->pressure_floor && p < 0.0) p = 0.0;
+  return p;
+}
+
+double sph_eos_density(const struct sph_params *prm, double p) {
+  return prm->rho0 * pow(1.0 + p / prm->eos_b, 1.0 / prm->eos_gamma);
+}
+
+void sph_pressure(const struct sph_params *prm, struct part_fluid *p) {
+  const size_t n = p->n_local;
+  const double *g = prm->gravity;
+#pragma omp parallel for schedule(static)
+  for (size_t a = 0; a < n; a++) {
+    const double rho = p->dens_eval[a];
+    const double pa = sph_eos_pressure(prm, rho);
+    p->pres[a] = pa;
+    /* hydrostatic extrapolation to the nearest wall point (method.md §3):
+     * p_w = p_a − ρ_a φ_a n·(g − a_wall), static walls */
+    const double n_dot_g = p->nx[a] * g[0] + p->ny[a] * g[1] + p->nz[a] * g[2];
+    p->pres_wall[a] = pa - rho * p->phi[a] * n_dot_g;
+  }
+}
+
+void sph_density_summation(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p) {
+  const size_t n = p->n_local;
+  const struct kernel *kern = &prm->kern;
+  const double supp2 = kern->support * kern->support;
+#pragma omp parallel for schedule(dynamic, 512)
+  for (size_t a = 0; a < n; a++) {
+    uint32_t begin[9], end[9];
+    nbr_strips(g, g->key[a], begin, end);
+    const double xa = p->x[a], ya = p->y[a], za = p->z[a];
+    double sum = 0.0;
+    for (int s = 0; s < 9; s++)
+      for (uint32_t b = begin[s]; b < end[s]; b++) {
+        const double dx = xa - p->x[b], dy = ya - p->y[b], dz = za - p->z[b];
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= supp2) continue;
+        sum += p->mass[b] * kernel_w(kern, sqrt(r2));
+      }
+    p->dens_eval[a] = sum / p->gamma[a];
+  }
+}
+
+/* Wall terms of particle a, added after the neighbour sums (method.md §2-§3). */
+static void finish_particle(const struct sph_params *prm, struct part_fluid *p, size_t a,
+                            const struct sph_iact_sums *s) {
+  const double inv_gamma = 1.0 / p->gamma[a];
+  const double rho = p->dens_eval[a];
+  const double gg[3] = {p->ggx[a], p->ggy[a], p->ggz[a]};
+  const double w[3] = {p->wx[a], p->wy[a], p->wz[a]};
+  /* boundary correction of the pressure term (Ferrand et al. 2013 form):
+   * ε (p_a + p_w,a)/(γ_a n_a) ∇γ_a with ε = 1 */
+  const double wall_p = (p->pres[a] + p->pres_wall[a]) * inv_gamma / rho;
+  double acc[3] = {inv_gamma * s->ax + wall_p * gg[0] + prm->gravity[0],
+                   inv_gamma * s->ay + wall_p * gg[1] + prm->gravity[1],
+                   inv_gamma * s->az + wall_p * gg[2] + prm->gravity[2]};
+  const double grad_len = sqrt(vec3_dot(gg, gg));
+  if (prm->no_slip && grad_len > 0.0) {
+    /* no-slip wall shear: τ_w = μ u_t / d spread over the kernel's share of the
+     * wall surface, |∇γ|, and normalised like the bulk terms by 1/γ */
+    const double n[3] = {p->nx[a], p->ny[a], p->nz[a]};
+    const double un = vec3_dot(w, n);
+    const double d = fmax(p->phi[a], 0.5 * prm->dx);
+    const double c = prm->mu * grad_len * inv_gamma / (rho * d);
+    for (int k = 0; k < 3; k++) acc[k] -= c * (w[k] - un * n[k]);
+  }
+  p->ax[a] = acc[0];
+  p->ay[a] = acc[1];
+  p->az[a] = acc[2];
+  /* continuity with the wall term: (1/γ)[Σ m_b u_ab·∇W − n_a (u_a − u_w)·∇γ] */
+  const double rate = inv_gamma * (s->div - rho * vec3_dot(w, gg));
+  const double diffusion = -2.0 * prm->delta * prm->kern.h * prm->c0 * inv_gamma * s->diff;
+  p->dens_rate[a] = prm->summation ? 0.0 : rate + diffusion;
+  p->n_nbr[a] = s->nn;
+}
+
+void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p, double *work,
+                struct sph_extremes *ext) {
+  const size_t n_all = p->n, n = p->n_local;
+  const struct kernel *kern = &prm->kern;
+  const double supp2 = kern->support * kern->support;
+  const double h = kern->h;
+  const struct sph_iact_consts k = {
+      .two_mu = 2.0 * prm->mu,
+      .alpha_c0_h = prm->alpha * prm->c0 * h,
+      .eta2 = 0.01 * h * h,
+      .hydro_gx = prm->rho0 * prm->gravity[0] / (prm->c0 * prm->c0),
+      .hydro_gy = prm->rho0 * prm->gravity[1] / (prm->c0 * prm->c0),
+      .hydro_gz = prm->rho0 * prm->gravity[2] / (prm->c0 * prm->c0),
+  };
+  double *xp = work; /* p/ρ² of every particle, so the pair loop has no division for it */
+#pragma omp parallel for schedule(static)
+  for (size_t b = 0; b < n_all; b++) xp[b] = p->pres[b] / (p->dens_eval[b] * p->dens_eval[b]);
+
+  double max_acc2 = 0.0, max_speed2 = 0.0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(max : max_acc2, max_speed2)
+  for (size_t a = 0; a < n; a++) {
+    uint32_t begin[9], end[9];
+    nbr_strips(g, g->key[a], begin, end);
+    const struct sph_iact_self self = {p->x[a], p->y[a], p->z[a], p->wx[a], p->wy[a],
+                                       p->wz[a], p->dens_eval[a], xp[a]};
+    struct sph_iact_sums s = {0};
+    for (int st = 0; st < 9; st++)
+      for (uint32_t b = begin[st]; b < end[st]; b++) {
+        const double dx = self.x - p->x[b], dy = self.y - p->y[b], dz = self.z - p->z[b];
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= supp2 || b == a) continue;
+        const double f = kernel_f(kern, sqrt(r2));
+        sph_iact_force(&k, &self, &s, dx, dy, dz, r2, f, p->mass[b], p->dens_eval[b], xp[b], p->wx[b],
+                       p->wy[b], p->wz[b]);
+      }
+    finish_particle(prm, p, a, &s);
+    const double acc2 = p->ax[a] * p->ax[a] + p->ay[a] * p->ay[a] + p->az[a] * p->az[a];
+    const double sp2 = self.wx * self.wx + self.wy * self.wy + self.wz * self.wz;
+    if (acc2 > max_acc2) max_acc2 = acc2;
+    if (sp2 > max_speed2) max_speed2 = sp2;
+  }
+  ext->max_acc = sqrt(max_acc2);
+  ext->max_speed = sqrt(max_speed2);
+}

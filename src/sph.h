@@ -1,0 +1,68 @@
+/* sph: the liquid's physics for one step (method.md §2, §3, §7): wall sampling,
+ * equation of state, and the single pair sweep that gives both the density
+ * rate (continuity with the wall term and δ-SPH diffusion) and the
+ * acceleration (pressure with the boundary correction and extrapolated wall
+ * pressure, laminar and artificial viscosity, wall shear, gravity).
+ * Pure functions of state + parameters; no allocation. */
+#ifndef DEMSPH_SPH_H
+#define DEMSPH_SPH_H
+
+#include "core.h"
+#include "geom.h"
+#include "kernel.h"
+#include "nbr.h"
+#include "part.h"
+
+struct sph_params {
+  struct kernel kern;    /* kernel and smoothing length h */
+  double dx;             /* initial particle spacing [m] */
+  double rho0;           /* rest density [kg/m^3] */
+  double c0;             /* numerical speed of sound [m/s] */
+  double eos_gamma;      /* Tait exponent */
+  double eos_b;          /* Tait stiffness ρ0 c0²/γ [Pa] */
+  double mu;             /* dynamic viscosity [Pa s] */
+  double alpha;          /* Monaghan artificial viscosity coefficient */
+  double delta;          /* δ-SPH density diffusion coefficient */
+  int no_slip;           /* 1: wall shear term on; 0: free slip */
+  int pressure_floor;    /* 1: clamp p >= 0 */
+  int summation;         /* 1: density by summation instead of continuity */
+  double gravity[3];     /* [m/s^2] */
+  double guard;          /* last-line wall guard distance [m] */
+};
+
+/* Wall distance, normal, γ and ∇γ of owned particles from the walls' γ field. */
+void sph_sample_walls(const struct geom_gamma *gg, const struct geom *walls, struct part_fluid *p);
+
+/* Last-line wall guard (method.md §5): owned particles closer than
+ * prm->guard to a wall are put back at that distance and lose their
+ * wall-ward velocity (v and the evaluation velocity w). Their wall sample
+ * is refreshed. Returns the number clamped; *outside receives the index of
+ * the first particle found beyond the wall (φ < 0), or -1. */
+size_t sph_wall_guard(const struct sph_params *prm, const struct geom_gamma *gg, const struct geom *walls,
+                      struct part_fluid *p, long *outside);
+
+/* Tait pressure of a density ratio. */
+double sph_eos_pressure(const struct sph_params *prm, double rho);
+/* Density at which the Tait pressure equals p (inverse of sph_eos_pressure). */
+double sph_eos_density(const struct sph_params *prm, double p);
+
+/* Pressure and extrapolated wall pressure of owned particles from dens_eval. */
+void sph_pressure(const struct sph_params *prm, struct part_fluid *p);
+
+/* Density by summation into dens_eval (option): n_a = (1/γ_a) Σ_b m_b W_ab. */
+void sph_density_summation(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p);
+
+/* Extremes found by the force sweep, for the time-step control. */
+struct sph_extremes {
+  double max_acc;   /* max |a| over owned particles [m/s^2] */
+  double max_speed; /* max |w| over owned particles [m/s] */
+};
+
+/* The pair sweep: a, dn/dt and neighbour counts of owned particles, from
+ * positions, evaluation velocities w, evaluation densities and pressures of
+ * all particles. `work` holds p->n doubles of scratch. Deterministic: every
+ * particle gathers its own sums in cell order. */
+void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p, double *work,
+                struct sph_extremes *ext);
+
+#endif

@@ -1,0 +1,59 @@
+/* sph_iact: the hot pair terms of the liquid, inlined into the sweep.
+ * Each term is written with its operands in a canonical order so that the
+ * action on a from b and the reaction on b from a are exact negatives. */
+#ifndef DEMSPH_SPH_IACT_H
+#define DEMSPH_SPH_IACT_H
+
+/* Per-particle sums of the force sweep. */
+struct sph_iact_sums {
+  double ax, ay, az; /* Σ of pressure + viscous accelerations (before 1/γ) */
+  double div;        /* Σ m_b (w_a − w_b)·∇_a W_ab (continuity, before 1/γ) */
+  double diff;       /* Σ V_b (ρ_b − ρ_a − ρ^H_ba) F_ab (δ-SPH, before −2δhc0) */
+  int nn;            /* neighbours */
+};
+
+/* Properties of the particle the sums belong to. */
+struct sph_iact_self {
+  double x, y, z, wx, wy, wz, rho, xp; /* xp = p/ρ² (ε = 1) */
+};
+
+/* Constants of a sweep. */
+struct sph_iact_consts {
+  double two_mu;         /* 2μ: Morris laminar term with μ_a = μ_b */
+  double alpha_c0_h;     /* α c0 h: Monaghan artificial viscosity */
+  double eta2;           /* 0.01 h²: keeps the viscous terms finite at r → 0 */
+  double hydro_gx, hydro_gy, hydro_gz; /* ρ0 g / c0²: linearised hydrostatic density difference */
+};
+
+/* One neighbour b at squared distance r2 (> 0, inside the support) with
+ * kernel factor f = W'(r)/r: accumulate every pair term. */
+static inline void sph_iact_force(const struct sph_iact_consts *k, const struct sph_iact_self *a,
+                                  struct sph_iact_sums *s, double dx, double dy, double dz, double r2,
+                                  double f, double mb, double rhob, double xpb, double wxb, double wyb,
+                                  double wzb) {
+  const double ux = a->wx - wxb, uy = a->wy - wyb, uz = a->wz - wzb;
+  const double u_dot_x = ux * dx + uy * dy + uz * dz;
+  const double mf = mb * f;
+  /* continuity: m_b (u_a − u_b)·∇W, ∇_a W = f (x_a − x_b) */
+  s->div += mf * u_dot_x;
+  /* pressure, variational pair form: −m_b (X_a + X_b) ∇W */
+  double coef_x = -mf * (a->xp + xpb);
+  const double inv_r2e = 1.0 / (r2 + k->eta2);
+  /* Monaghan artificial viscosity on approaching pairs only */
+  if (u_dot_x < 0.0) {
+    const double pi_ab = -k->alpha_c0_h * u_dot_x * inv_r2e * 2.0 / (a->rho + rhob);
+    coef_x -= mf * pi_ab;
+  }
+  /* Morris laminar viscosity: m_b (μ_a+μ_b)/(ρ_a ρ_b) (x·∇W)/(r²+η²) (u_a − u_b) */
+  const double coef_u = mf * k->two_mu * r2 * inv_r2e / (a->rho * rhob);
+  s->ax += coef_x * dx + coef_u * ux;
+  s->ay += coef_x * dy + coef_u * uy;
+  s->az += coef_x * dz + coef_u * uz;
+  /* δ-SPH (Molteni & Colagrossi 2009) with the hydrostatic part removed
+   * (Fourtakas et al. 2019): ρ^H_b − ρ^H_a = ρ0 g·(x_b − x_a)/c0² */
+  const double rho_h = -(k->hydro_gx * dx + k->hydro_gy * dy + k->hydro_gz * dz);
+  s->diff += (mb / rhob) * (rhob - a->rho - rho_h) * f;
+  s->nn += 1;
+}
+
+#endif

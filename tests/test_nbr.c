@@ -1,0 +1,105 @@
+/* Neighbour search: the cell-sorted strips must find exactly the pairs that a
+ * brute-force O(n²) search finds (architecture.md: brute-force test for every
+ * optimised pair loop), and the sort must keep ids attached to their data. */
+#include <criterion/criterion.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "nbr.h"
+#include "part.h"
+
+/* Deterministic pseudo-random numbers in [0, 1) (xorshift64*). */
+static double rnd(uint64_t *s) {
+  *s ^= *s >> 12;
+  *s ^= *s << 25;
+  *s ^= *s >> 27;
+  return (double)((*s * 2685821657736338717ull) >> 11) * 0x1.0p-53;
+}
+
+static void make_cloud(struct part_fluid *p, size_t n, const double lo[3], const double hi[3], uint64_t seed) {
+  part_fluid_init(p);
+  part_fluid_reserve(p, n);
+  for (size_t i = 0; i < n; i++) {
+    p->x[i] = lo[0] + (hi[0] - lo[0]) * rnd(&seed);
+    p->y[i] = lo[1] + (hi[1] - lo[1]) * rnd(&seed);
+    p->z[i] = lo[2] + (hi[2] - lo[2]) * rnd(&seed);
+    p->mass[i] = (double)i; /* a field that must travel with its particle */
+    p->id[i] = (int64_t)i;
+  }
+  p->n = p->n_local = n;
+}
+
+static int cmp_i64(const void *a, const void *b) {
+  int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+  return (x > y) - (x < y);
+}
+
+Test(nbr, strips_find_exactly_the_brute_force_pairs) {
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.1, 0.07, 0.05};
+  const double support = 0.011;
+  const size_t n = 3000;
+  struct part_fluid p;
+  make_cloud(&p, n, lo, hi, 42);
+  struct nbr_grid g;
+  cr_assert_eq(nbr_grid_init(&g, lo, hi, support, NULL), CORE_OK);
+  cr_assert_eq(nbr_sort_fluid(&g, &p), -1);
+  for (size_t i = 0; i < n; i++) cr_assert_eq(p.mass[i], (double)p.id[i], "fields must follow ids");
+
+  int64_t *fast = malloc(n * sizeof *fast), *slow = malloc(n * sizeof *slow);
+  size_t total = 0;
+  for (size_t a = 0; a < n; a++) {
+    size_t nf = 0, ns = 0;
+    uint32_t begin[9], end[9];
+    nbr_strips(&g, g.key[a], begin, end);
+    for (int s = 0; s < 9; s++)
+      for (uint32_t b = begin[s]; b < end[s]; b++) {
+        double dx = p.x[a] - p.x[b], dy = p.y[a] - p.y[b], dz = p.z[a] - p.z[b];
+        if (b != a && dx * dx + dy * dy + dz * dz < support * support) fast[nf++] = p.id[b];
+      }
+    for (size_t b = 0; b < n; b++) {
+      double dx = p.x[a] - p.x[b], dy = p.y[a] - p.y[b], dz = p.z[a] - p.z[b];
+      if (b != a && dx * dx + dy * dy + dz * dz < support * support) slow[ns++] = p.id[b];
+    }
+    cr_assert_eq(nf, ns, "particle %lld: %zu neighbours by cells, %zu by brute force", (long long)p.id[a], nf, ns);
+    qsort(fast, nf, sizeof *fast, cmp_i64);
+    qsort(slow, ns, sizeof *slow, cmp_i64);
+    cr_assert_eq(memcmp(fast, slow, nf * sizeof *fast), 0);
+    total += nf;
+  }
+  cr_assert_gt(total, n * 10, "the test must exercise many pairs (got %zu)", total);
+  free(fast);
+  free(slow);
+  nbr_grid_free(&g);
+  part_fluid_free(&p);
+}
+
+Test(nbr, sort_is_stable_and_cells_are_contiguous) {
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.05, 0.05, 0.05};
+  struct part_fluid p;
+  make_cloud(&p, 2000, lo, hi, 7);
+  struct nbr_grid g;
+  cr_assert_eq(nbr_grid_init(&g, lo, hi, 0.01, NULL), CORE_OK);
+  cr_assert_eq(nbr_sort_fluid(&g, &p), -1);
+  for (size_t c = 0; c < g.n_cell; c++)
+    for (uint32_t i = g.start[c]; i < g.start[c + 1]; i++) {
+      int cc[3];
+      cr_assert_eq(nbr_cell_coords(&g, p.x[i], p.y[i], p.z[i], cc), 0);
+      cr_assert_eq(nbr_cell_index(&g, cc), c);
+      if (i > g.start[c]) cr_assert_lt(p.id[i - 1], p.id[i], "order inside a cell must be kept");
+    }
+  nbr_grid_free(&g);
+  part_fluid_free(&p);
+}
+
+Test(nbr, particle_outside_the_grid_is_reported) {
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.05, 0.05, 0.05};
+  struct part_fluid p;
+  make_cloud(&p, 100, lo, hi, 3);
+  p.x[37] = 0.2;
+  p.y[50] = NAN;
+  struct nbr_grid g;
+  cr_assert_eq(nbr_grid_init(&g, lo, hi, 0.01, NULL), CORE_OK);
+  cr_assert_eq(nbr_sort_fluid(&g, &p), 37);
+  nbr_grid_free(&g);
+  part_fluid_free(&p);
+}
