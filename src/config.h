@@ -30,6 +30,17 @@ enum config_probe_quantity {
   PROBE_DENSITY = 2   /* Shepard-interpolated intrinsic density [kg/m^3] */
 };
 
+/* How one shape node was placed in the case file: `rotate:` then `translate:`.
+ * geom keeps only the composed matrix; config_dump needs the inputs as written
+ * so that re-loading its text rebuilds bit-identical nodes. */
+struct config_placement {
+  int has_rotate;
+  double axis[3];      /* as written (not normalised) */
+  double degrees;
+  int has_translate;
+  double translate[3];
+};
+
 struct config_fluid {
   int present;             /* 1 if the case has a `fluid:` section */
   double density;          /* rest density ρ0 [kg/m^3]; required, > 0 */
@@ -49,6 +60,7 @@ struct config_fluid {
   int hydrostatic_init;    /* 1: start with hydrostatic density (default 1) */
   double gamma_grid_dx;    /* γ residual grid spacing [m]; 0 = h/2 (default); < 0 = table only */
   struct geom regions;     /* one object per liquid region (clipped by the walls) */
+  struct config_placement *region_place; /* one per node of `regions` */
   double (*region_velocity)[3]; /* initial velocity of each region [m/s]; default 0 */
 };
 
@@ -85,6 +97,7 @@ struct config_case {
   int has_domain;              /* 1 if `domain:` given (needed when walls are unbounded) */
   double domain_lo[3], domain_hi[3];
   struct geom walls;           /* one object per entry of `walls:` (named) */
+  struct config_placement *wall_place; /* one per node of `walls` */
   struct config_fluid fluid;
   struct config_time time;
   struct config_output output;

@@ -1,0 +1,634 @@
+/* config decode: the validated walk from the YAML document to struct
+ * config_case. Each reader checks one node and reports through config_fail,
+ * which knows the node's position (or its --set origin) and the key path. */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "config_priv.h"
+
+#define SHAPE_MAX_DEPTH 64 /* also stops alias cycles such as "&s {union: [*s]}" */
+#define DEG_TO_RAD (3.14159265358979323846 / 180.0)
+
+/* --- scalar readers --- */
+
+static const char *scalar_text(const yaml_node_t *n) { return (const char *)n->data.scalar.value; }
+
+/* What a non-scalar node is, for "expected X, got Y" messages. */
+static const char *node_kind(const yaml_node_t *n) {
+  return n->type == YAML_MAPPING_NODE ? "a mapping" : "a sequence";
+}
+
+/* strtod over the whole text; finite only. */
+static int parse_double(const char *s, double *out) {
+  char *end;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (end == s || *end != '\0' || !isfinite(v)) return 0;
+  *out = v;
+  return 1;
+}
+
+static int read_number(struct config_ctx *ctx, int id, double *out) {
+  yaml_node_t *n = config_node(ctx, id);
+  if (n->type != YAML_SCALAR_NODE)
+    return config_fail(ctx, id, "expected a number, got %s", node_kind(n));
+  /* a quoted "1.5" is a string in YAML, and is rejected as one */
+  if (n->data.scalar.style != YAML_PLAIN_SCALAR_STYLE || !parse_double(scalar_text(n), out))
+    return config_fail(ctx, id, "expected a number, got '%s'", scalar_text(n));
+  return CORE_OK;
+}
+
+static int read_integer(struct config_ctx *ctx, int id, int64_t *out) {
+  yaml_node_t *n = config_node(ctx, id);
+  if (n->type != YAML_SCALAR_NODE)
+    return config_fail(ctx, id, "expected an integer, got %s", node_kind(n));
+  const char *s = scalar_text(n);
+  char *end;
+  errno = 0;
+  long long i = strtoll(s, &end, 10);
+  int plain = n->data.scalar.style == YAML_PLAIN_SCALAR_STYLE;
+  if (plain && end != s && *end == '\0' && errno == 0) {
+    *out = i;
+    return CORE_OK;
+  }
+  double v;
+  /* 1e6 is an integer too; 2^63 is the first double that int64 cannot hold */
+  if (plain && parse_double(s, &v) && v == floor(v) && fabs(v) < 9223372036854775808.0) {
+    *out = (int64_t)v;
+    return CORE_OK;
+  }
+  return config_fail(ctx, id, "expected an integer, got '%s'", s);
+}
+
+static int read_bool(struct config_ctx *ctx, int id, int *out) {
+  static const char *const yes[] = {"true", "True", "TRUE", "yes", "Yes", "YES", NULL};
+  static const char *const no[] = {"false", "False", "FALSE", "no", "No", "NO", NULL};
+  yaml_node_t *n = config_node(ctx, id);
+  if (n->type != YAML_SCALAR_NODE)
+    return config_fail(ctx, id, "expected true or false, got %s", node_kind(n));
+  for (int i = 0; yes[i]; i++) {
+    if (strcmp(scalar_text(n), yes[i]) == 0) return *out = 1, CORE_OK;
+    if (strcmp(scalar_text(n), no[i]) == 0) return *out = 0, CORE_OK;
+  }
+  return config_fail(ctx, id, "expected true or false, got '%s'", scalar_text(n));
+}
+
+/* "a, b, c" */
+static void join_names(const char *const *names, char *out, size_t cap) {
+  size_t len = 0;
+  out[0] = '\0';
+  for (int i = 0; names[i] && len < cap; i++) {
+    int n = snprintf(out + len, cap - len, "%s%s", i ? ", " : "", names[i]);
+    if (n < 0) break;
+    len += (size_t)n;
+  }
+}
+
+static int read_enum(struct config_ctx *ctx, int id, const char *const *names, int *out) {
+  yaml_node_t *n = config_node(ctx, id);
+  if (n->type == YAML_SCALAR_NODE) {
+    for (int i = 0; names[i]; i++)
+      if (strcmp(scalar_text(n), names[i]) == 0) return *out = i, CORE_OK;
+  }
+  char list[512];
+  join_names(names, list, sizeof list);
+  if (n->type != YAML_SCALAR_NODE)
+    return config_fail(ctx, id, "expected one of: %s; got %s", list, node_kind(n));
+  return config_fail(ctx, id, "expected one of: %s; got '%s'", list, scalar_text(n));
+}
+
+static int read_string(struct config_ctx *ctx, int id, char *out, size_t cap) {
+  yaml_node_t *n = config_node(ctx, id);
+  if (n->type != YAML_SCALAR_NODE) return config_fail(ctx, id, "expected a string");
+  size_t len = strlen(scalar_text(n));
+  if (len == 0) return config_fail(ctx, id, "must not be empty");
+  if (len >= cap) return config_fail(ctx, id, "must be at most %zu characters", cap - 1);
+  memcpy(out, scalar_text(n), len + 1);
+  return CORE_OK;
+}
+
+static int read_vec3(struct config_ctx *ctx, int id, double v[3]) {
+  yaml_node_t *n = config_node(ctx, id);
+  if (n->type != YAML_SEQUENCE_NODE ||
+      n->data.sequence.items.top - n->data.sequence.items.start != 3)
+    return config_fail(ctx, id, "expected a sequence of 3 numbers");
+  for (int i = 0; i < 3; i++) {
+    size_t saved = config_path_push_index(ctx, i);
+    /* re-fetched: nothing adds nodes here, but keep the pattern uniform */
+    int status = read_number(ctx, config_node(ctx, id)->data.sequence.items.start[i], &v[i]);
+    config_path_pop(ctx, saved);
+    if (status != CORE_OK) return status;
+  }
+  return CORE_OK;
+}
+
+static int check_range(struct config_ctx *ctx, int id, const struct config_field *f, double v) {
+  int lo_ok = f->lo_kind == BOUND_NONE || (f->lo_kind == BOUND_OPEN ? v > f->lo : v >= f->lo);
+  int hi_ok = f->hi_kind == BOUND_NONE || (f->hi_kind == BOUND_OPEN ? v < f->hi : v <= f->hi);
+  if (lo_ok && hi_ok) return CORE_OK;
+  if (f->hi_kind == BOUND_NONE)
+    return config_fail(ctx, id, "must be %s %g, got %g", f->lo_kind == BOUND_OPEN ? ">" : ">=",
+                       f->lo, v);
+  if (f->lo_kind == BOUND_NONE)
+    return config_fail(ctx, id, "must be %s %g, got %g", f->hi_kind == BOUND_OPEN ? "<" : "<=",
+                       f->hi, v);
+  return config_fail(ctx, id, "must be in %c%g, %g%c, got %g", f->lo_kind == BOUND_OPEN ? '(' : '[',
+                     f->lo, f->hi, f->hi_kind == BOUND_OPEN ? ')' : ']', v);
+}
+
+/* --- mappings and sequences --- */
+
+static int expect_type(struct config_ctx *ctx, int id, yaml_node_type_t type) {
+  if (config_node(ctx, id)->type == type) return CORE_OK;
+  return config_fail(ctx, id, type == YAML_MAPPING_NODE ? "expected a mapping" : "expected a sequence");
+}
+
+static int n_items(struct config_ctx *ctx, int seq) {
+  yaml_node_t *n = config_node(ctx, seq);
+  return (int)(n->data.sequence.items.top - n->data.sequence.items.start);
+}
+
+static int item(struct config_ctx *ctx, int seq, int i) {
+  return config_node(ctx, seq)->data.sequence.items.start[i];
+}
+
+static int key_is(const yaml_node_t *k, const char *key) {
+  return k->type == YAML_SCALAR_NODE && strcmp(scalar_text(k), key) == 0;
+}
+
+/* Value of `key` in mapping `map`, or 0 when absent. */
+static int lookup(struct config_ctx *ctx, int map, const char *key) {
+  yaml_node_t *m = config_node(ctx, map);
+  for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++)
+    if (key_is(config_node(ctx, p->key), key)) return p->value;
+  return 0;
+}
+
+static int in_list(const char *key, const char *const *keys) {
+  for (int i = 0; keys[i]; i++)
+    if (strcmp(key, keys[i]) == 0) return 1;
+  return 0;
+}
+
+static int fail_at_key(struct config_ctx *ctx, int key_id, const char *reason, const char *list) {
+  size_t saved = config_path_push(ctx, scalar_text(config_node(ctx, key_id)));
+  int status = list ? config_fail(ctx, key_id, "%s (expected one of: %s)", reason, list)
+                    : config_fail(ctx, key_id, "%s", reason);
+  config_path_pop(ctx, saved);
+  return status;
+}
+
+/* Every key of `map` must be a string from `keys` (NULL-terminated), once. */
+static int check_keys(struct config_ctx *ctx, int map, const char *const *keys) {
+  yaml_node_t *m = config_node(ctx, map);
+  yaml_node_pair_t *start = m->data.mapping.pairs.start;
+  for (yaml_node_pair_t *p = start; p < m->data.mapping.pairs.top; p++) {
+    yaml_node_t *k = config_node(ctx, p->key);
+    if (k->type != YAML_SCALAR_NODE) return config_fail(ctx, p->key, "expected a string");
+    if (!in_list(scalar_text(k), keys)) {
+      char list[512];
+      join_names(keys, list, sizeof list);
+      return fail_at_key(ctx, p->key, "unknown key", list);
+    }
+    for (yaml_node_pair_t *q = start; q < p; q++)
+      if (key_is(config_node(ctx, q->key), scalar_text(k)))
+        return fail_at_key(ctx, p->key, "duplicate key", NULL);
+  }
+  return CORE_OK;
+}
+
+static int fail_missing(struct config_ctx *ctx, int map, const char *key) {
+  return config_fail(ctx, map, "missing required key '%s'", key);
+}
+
+/* --- table-driven sections --- */
+
+static void set_default(const struct config_field *f, void *base) {
+  char *p = (char *)base + f->offset;
+  switch (f->type) {
+  case FIELD_NUM: *(double *)p = f->def; break;
+  case FIELD_INT: *(int *)p = (int)f->def; break;
+  case FIELD_INT64: *(int64_t *)p = (int64_t)f->def; break;
+  case FIELD_BOOL:
+  case FIELD_ENUM: *(int *)p = (int)f->def; break;
+  case FIELD_FRONT: ((struct config_output *)base)->front_axis = 0;
+                    ((struct config_output *)base)->front_sign = 1; break;
+  case FIELD_VEC3: memset(p, 0, 3 * sizeof(double)); break;
+  case FIELD_CUSTOM: break;
+  }
+}
+
+static int decode_int_field(struct config_ctx *ctx, int id, const struct config_field *f, char *p) {
+  int64_t v = 0;
+  int status = read_integer(ctx, id, &v);
+  if (status == CORE_OK) status = check_range(ctx, id, f, (double)v);
+  if (status != CORE_OK) return status;
+  if (f->type == FIELD_INT64) return *(int64_t *)p = v, CORE_OK;
+  if (v > INT32_MAX) return config_fail(ctx, id, "must be <= %d, got %lld", INT32_MAX, (long long)v);
+  *(int *)p = (int)v;
+  return CORE_OK;
+}
+
+static int decode_front(struct config_ctx *ctx, int id, const struct config_field *f, void *base) {
+  int index;
+  int status = read_enum(ctx, id, f->names, &index);
+  if (status != CORE_OK) return status;
+  struct config_output *o = base;
+  o->front_axis = index / 2; /* names come in +/- pairs per axis */
+  o->front_sign = index % 2 ? -1 : 1;
+  return CORE_OK;
+}
+
+static int decode_field(struct config_ctx *ctx, int id, const struct config_field *f, void *base) {
+  char *p = (char *)base + f->offset;
+  int status = CORE_OK;
+  switch (f->type) {
+  case FIELD_NUM:
+    status = read_number(ctx, id, (double *)p);
+    return status == CORE_OK ? check_range(ctx, id, f, *(double *)p) : status;
+  case FIELD_INT:
+  case FIELD_INT64: return decode_int_field(ctx, id, f, p);
+  case FIELD_BOOL: return read_bool(ctx, id, (int *)p);
+  case FIELD_ENUM: return read_enum(ctx, id, f->names, (int *)p);
+  case FIELD_FRONT: return decode_front(ctx, id, f, base);
+  case FIELD_VEC3: return read_vec3(ctx, id, (double *)p);
+  case FIELD_CUSTOM: return CORE_OK;
+  }
+  return status;
+}
+
+/* Checks the keys of mapping `map` against the section, then fills every
+ * non-custom field (defaults for absent keys). Custom keys are only checked
+ * for presence; their callers decode them. */
+static int decode_section(struct config_ctx *ctx, int map, const struct config_section *s,
+                          void *base) {
+  const char *keys[40];
+  CORE_ASSERT(s->n_field < 40);
+  for (int i = 0; i < s->n_field; i++) keys[i] = s->field[i].key;
+  keys[s->n_field] = NULL;
+  int status = expect_type(ctx, map, YAML_MAPPING_NODE);
+  if (status == CORE_OK) status = check_keys(ctx, map, keys);
+  for (int i = 0; i < s->n_field && status == CORE_OK; i++) {
+    const struct config_field *f = &s->field[i];
+    int value = lookup(ctx, map, f->key);
+    if (!value) {
+      if (f->required) return fail_missing(ctx, map, f->key);
+      set_default(f, base);
+      continue;
+    }
+    size_t saved = config_path_push(ctx, f->key);
+    status = decode_field(ctx, value, f, base);
+    config_path_pop(ctx, saved);
+  }
+  return status;
+}
+
+/* Decodes value node `id` of a custom key: pushes the key onto the path. */
+typedef int (*config_value_fn)(struct config_ctx *ctx, int id, void *arg);
+static int decode_under(struct config_ctx *ctx, const char *key, int id, config_value_fn fn,
+                        void *arg) {
+  size_t saved = config_path_push(ctx, key);
+  int status = fn(ctx, id, arg);
+  config_path_pop(ctx, saved);
+  return status;
+}
+
+/* A sequence of at least `min` items, each decoded by fn(ctx, item, index). */
+typedef int (*config_item_fn)(struct config_ctx *ctx, int id, int index, void *arg);
+static int decode_items(struct config_ctx *ctx, int seq, int min, config_item_fn fn, void *arg) {
+  int status = expect_type(ctx, seq, YAML_SEQUENCE_NODE);
+  if (status != CORE_OK) return status;
+  int n = n_items(ctx, seq);
+  if (n < min) return config_fail(ctx, seq, "must have at least %d item%s", min, min > 1 ? "s" : "");
+  for (int i = 0; i < n && status == CORE_OK; i++) {
+    size_t saved = config_path_push_index(ctx, i);
+    status = fn(ctx, item(ctx, seq, i), i, arg);
+    config_path_pop(ctx, saved);
+  }
+  return status;
+}
+
+/* --- shapes --- */
+
+struct shape_sink {
+  struct geom *g;
+  struct config_placement **place; /* grown to one entry per node of g */
+  int depth;
+};
+
+static int decode_shape(struct config_ctx *ctx, int id, struct shape_sink *sink, int *out_node);
+
+static int fail_under(struct config_ctx *ctx, int map, const char *key, const char *reason) {
+  size_t saved = config_path_push(ctx, key);
+  int status = config_fail(ctx, lookup(ctx, map, key), "%s", reason);
+  config_path_pop(ctx, saved);
+  return status;
+}
+
+/* Range checks that involve several parameters of one primitive. */
+static int check_primitive(struct config_ctx *ctx, int map, struct geom_node *node) {
+  if (node->kind == GEOM_BOX) {
+    for (int k = 0; k < 3; k++)
+      if (!(node->a[k] < node->b[k])) return fail_under(ctx, map, "max", "must be > min on every axis");
+  }
+  if (node->kind == GEOM_CYLINDER && node->a[0] == node->b[0] && node->a[1] == node->b[1] &&
+      node->a[2] == node->b[2])
+    return fail_under(ctx, map, "p1", "must differ from p0");
+  if (node->kind == GEOM_PLANE) {
+    double len = vec3_norm(node->b);
+    if (len == 0) return fail_under(ctx, map, "normal", "must be nonzero");
+    /* A normal that is already unit to rounding is kept bit for bit, so that
+     * re-loading a dump (which holds the normalised vector) changes nothing. */
+    if (fabs(len - 1.0) > 4 * 2.220446049250313e-16)
+      for (int k = 0; k < 3; k++) node->b[k] /= len;
+  }
+  return CORE_OK;
+}
+
+static int decode_primitive(struct config_ctx *ctx, int map, struct geom_node *node) {
+  int status = decode_section(ctx, map, &config_primitive_section[node->kind], node);
+  return status == CORE_OK ? check_primitive(ctx, map, node) : status;
+}
+
+struct children {
+  struct shape_sink *sink;
+  int *index;
+};
+
+static int decode_child(struct config_ctx *ctx, int id, int i, void *arg) {
+  struct children *ch = arg;
+  return decode_shape(ctx, id, ch->sink, &ch->index[i]);
+}
+
+/* The children are added to the geometry before their parent. */
+static int decode_csg(struct config_ctx *ctx, int seq, struct geom_node *node,
+                      struct shape_sink *sink, int **children, int *n_children) {
+  int status = expect_type(ctx, seq, YAML_SEQUENCE_NODE);
+  if (status != CORE_OK) return status;
+  *n_children = n_items(ctx, seq);
+  *children = core_calloc((size_t)(*n_children ? *n_children : 1), sizeof **children);
+  struct children ch = {sink, *children};
+  return decode_items(ctx, seq, node->kind == GEOM_DIFFERENCE ? 2 : 1, decode_child, &ch);
+}
+
+static int decode_rotate(struct config_ctx *ctx, int map, struct config_placement *pl) {
+  int status = decode_section(ctx, map, &config_rotate_section, pl);
+  if (status == CORE_OK && vec3_norm(pl->axis) == 0)
+    return fail_under(ctx, map, "axis", "must be nonzero");
+  pl->has_rotate = 1;
+  return status;
+}
+
+/* side, rotate, translate of the shape mapping `map`. */
+static int decode_modifiers(struct config_ctx *ctx, int map, struct geom_node *node,
+                            struct config_placement *pl) {
+  int status = CORE_OK;
+  int side = lookup(ctx, map, "side"), rot = lookup(ctx, map, "rotate");
+  int trans = lookup(ctx, map, "translate");
+  size_t saved = ctx->path_len;
+  if (side) {
+    config_path_push(ctx, "side");
+    status = read_enum(ctx, side, config_side_names, &node->outside);
+    config_path_pop(ctx, saved);
+  }
+  if (rot && status == CORE_OK) {
+    config_path_push(ctx, "rotate");
+    status = decode_rotate(ctx, rot, pl);
+    config_path_pop(ctx, saved);
+  }
+  if (trans && status == CORE_OK) {
+    config_path_push(ctx, "translate");
+    status = read_vec3(ctx, trans, pl->translate);
+    pl->has_translate = 1;
+    config_path_pop(ctx, saved);
+  }
+  return status;
+}
+
+/* Which kind key the shape mapping has; fails unless exactly one. */
+static int shape_kind(struct config_ctx *ctx, int map, enum geom_kind *kind, int *value) {
+  int count = 0;
+  for (int k = 0; config_shape_kinds[k]; k++) {
+    int v = lookup(ctx, map, config_shape_kinds[k]);
+    if (v) *kind = (enum geom_kind)k, *value = v, count++;
+  }
+  if (count == 1) return CORE_OK;
+  char list[512];
+  join_names(config_shape_kinds, list, sizeof list);
+  return config_fail(ctx, map, "expected exactly one of: %s", list);
+}
+
+static void add_shape_node(struct shape_sink *sink, struct geom_node *node,
+                           const struct config_placement *pl, const int *children, int n_children,
+                           int *out_node) {
+  if (pl->has_rotate) geom_node_rotate(node, pl->axis, pl->degrees * DEG_TO_RAD);
+  if (pl->has_translate) geom_node_translate(node, pl->translate);
+  int index = geom_add_node(sink->g, node);
+  if (n_children) geom_set_children(sink->g, index, children, n_children);
+  *sink->place = core_realloc(*sink->place, (size_t)sink->g->n_node * sizeof **sink->place);
+  (*sink->place)[index] = *pl;
+  *out_node = index;
+}
+
+static int decode_shape(struct config_ctx *ctx, int id, struct shape_sink *sink, int *out_node) {
+  if (sink->depth >= SHAPE_MAX_DEPTH)
+    return config_fail(ctx, id, "shapes nested too deeply (more than %d levels)", SHAPE_MAX_DEPTH);
+  int status = expect_type(ctx, id, YAML_MAPPING_NODE);
+  if (status == CORE_OK) status = check_keys(ctx, id, config_shape_keys);
+  enum geom_kind kind = GEOM_BOX;
+  int value = 0;
+  if (status == CORE_OK) status = shape_kind(ctx, id, &kind, &value);
+  if (status != CORE_OK) return status;
+  struct geom_node node = geom_node_make(kind);
+  struct config_placement pl = {0};
+  int *children = NULL, n_children = 0;
+  size_t saved = config_path_push(ctx, config_shape_kinds[kind]);
+  sink->depth++;
+  if (kind < GEOM_UNION)
+    status = decode_primitive(ctx, value, &node);
+  else
+    status = decode_csg(ctx, value, &node, sink, &children, &n_children);
+  sink->depth--;
+  config_path_pop(ctx, saved);
+  if (status == CORE_OK) status = decode_modifiers(ctx, id, &node, &pl);
+  if (status == CORE_OK) add_shape_node(sink, &node, &pl, children, n_children, out_node);
+  free(children);
+  return status;
+}
+
+/* --- walls, fluid, probes --- */
+
+static int decode_wall(struct config_ctx *ctx, int id, int index, void *arg) {
+  struct config_case *c = arg;
+  int status = decode_section(ctx, id, &config_wall_section, NULL);
+  if (status != CORE_OK) return status;
+  char name[GEOM_NAME_LEN];
+  int name_id = lookup(ctx, id, "name");
+  snprintf(name, sizeof name, "wall%d", index);
+  if (name_id) {
+    size_t saved = config_path_push(ctx, "name");
+    status = read_string(ctx, name_id, name, sizeof name);
+    for (int j = 0; j < c->walls.n_obj && status == CORE_OK; j++)
+      if (strcmp(c->walls.name[j], name) == 0)
+        status = config_fail(ctx, name_id, "name '%s' is already used by walls.%d", name, j);
+    config_path_pop(ctx, saved);
+  } else {
+    for (int j = 0; j < c->walls.n_obj && status == CORE_OK; j++)
+      if (strcmp(c->walls.name[j], name) == 0)
+        status = config_fail(ctx, id, "default name '%s' is already used by walls.%d", name, j);
+  }
+  if (status != CORE_OK) return status;
+  struct shape_sink sink = {&c->walls, &c->wall_place, 0};
+  int root = 0;
+  size_t saved = config_path_push(ctx, "shape");
+  status = decode_shape(ctx, lookup(ctx, id, "shape"), &sink, &root);
+  config_path_pop(ctx, saved);
+  if (status == CORE_OK) geom_add_object(&c->walls, root, name);
+  return status;
+}
+
+static int decode_region(struct config_ctx *ctx, int id, int index, void *arg) {
+  struct config_fluid *f = arg;
+  struct config_region_entry entry;
+  int status = decode_section(ctx, id, &config_region_section, &entry);
+  if (status != CORE_OK) return status;
+  struct shape_sink sink = {&f->regions, &f->region_place, 0};
+  int root = 0;
+  size_t saved = config_path_push(ctx, "shape");
+  status = decode_shape(ctx, lookup(ctx, id, "shape"), &sink, &root);
+  config_path_pop(ctx, saved);
+  if (status != CORE_OK) return status;
+  char name[GEOM_NAME_LEN];
+  snprintf(name, sizeof name, "region%d", index);
+  geom_add_object(&f->regions, root, name);
+  f->region_velocity = core_realloc(f->region_velocity, (size_t)(index + 1) * sizeof *f->region_velocity);
+  memcpy(f->region_velocity[index], entry.velocity, sizeof entry.velocity);
+  return CORE_OK;
+}
+
+static int decode_regions(struct config_ctx *ctx, int id, void *arg) {
+  return decode_items(ctx, id, 1, decode_region, arg);
+}
+
+static int decode_fluid(struct config_ctx *ctx, int id, void *arg) {
+  struct config_fluid *f = arg;
+  int status = decode_section(ctx, id, &config_fluid_section, f);
+  if (status != CORE_OK) return status;
+  f->present = 1;
+  return decode_under(ctx, "regions", lookup(ctx, id, "regions"), decode_regions, f);
+}
+
+/* Probe names become column headers and file names: keep them plain. */
+static int check_probe_name(struct config_ctx *ctx, int id, const struct config_case *c,
+                            const char *name) {
+  static const char allowed[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-";
+  if (strspn(name, allowed) != strlen(name))
+    return config_fail(ctx, id, "must match [A-Za-z0-9_-]+, got '%s'", name);
+  for (int j = 0; j < c->n_probes; j++)
+    if (strcmp(c->probes[j].name, name) == 0)
+      return config_fail(ctx, id, "name '%s' is already used by probes.%d", name, j);
+  return CORE_OK;
+}
+
+static int decode_probe(struct config_ctx *ctx, int id, int index, void *arg) {
+  struct config_case *c = arg;
+  struct config_probe p;
+  memset(&p, 0, sizeof p);
+  int status = decode_section(ctx, id, &config_probe_section, &p);
+  if (status != CORE_OK) return status;
+  int name_id = lookup(ctx, id, "name");
+  size_t saved = config_path_push(ctx, "name");
+  status = read_string(ctx, name_id, p.name, sizeof p.name);
+  if (status == CORE_OK) status = check_probe_name(ctx, name_id, c, p.name);
+  config_path_pop(ctx, saved);
+  if (status != CORE_OK) return status;
+  c->probes = core_realloc(c->probes, (size_t)(index + 1) * sizeof *c->probes);
+  c->probes[index] = p;
+  c->n_probes = index + 1;
+  return CORE_OK;
+}
+
+/* --- top level --- */
+
+/* File base name without .yaml / .yml. */
+static void default_name(const char *path, char *out, size_t cap) {
+  const char *base = strrchr(path, '/');
+  base = base ? base + 1 : path;
+  size_t len = strlen(base);
+  if (len > 5 && strcmp(base + len - 5, ".yaml") == 0) len -= 5;
+  else if (len > 4 && strcmp(base + len - 4, ".yml") == 0) len -= 4;
+  if (len >= cap) len = cap - 1;
+  memcpy(out, base, len);
+  out[len] = '\0';
+}
+
+static int decode_domain(struct config_ctx *ctx, int id, void *arg) {
+  struct config_case *c = arg;
+  int status = decode_section(ctx, id, &config_domain_section, c);
+  if (status != CORE_OK) return status;
+  for (int k = 0; k < 3; k++)
+    if (!(c->domain_lo[k] < c->domain_hi[k]))
+      return fail_under(ctx, id, "max", "must be > min on every axis");
+  c->has_domain = 1;
+  return CORE_OK;
+}
+
+static int decode_walls(struct config_ctx *ctx, int id, void *arg) {
+  return decode_items(ctx, id, 1, decode_wall, arg);
+}
+
+static int decode_probes(struct config_ctx *ctx, int id, void *arg) {
+  return decode_items(ctx, id, 0, decode_probe, arg);
+}
+
+static int decode_time(struct config_ctx *ctx, int id, void *arg) {
+  return decode_section(ctx, id, &config_time_section, arg);
+}
+
+static int decode_output(struct config_ctx *ctx, int id, void *arg) {
+  return decode_section(ctx, id, &config_output_section, arg);
+}
+
+static int decode_name(struct config_ctx *ctx, int id, void *arg) {
+  struct config_case *c = arg;
+  return read_string(ctx, id, c->name, sizeof c->name);
+}
+
+static int decode_gravity(struct config_ctx *ctx, int id, void *arg) {
+  return read_vec3(ctx, id, ((struct config_case *)arg)->gravity);
+}
+
+struct top_key {
+  const char *key;
+  int required;
+  config_value_fn fn;
+  size_t offset; /* of the argument within struct config_case */
+};
+
+int config_decode(struct config_ctx *ctx, struct config_case *c) {
+  static const struct top_key keys[] = {
+      {"name", 0, decode_name, 0},
+      {"gravity", 0, decode_gravity, 0},
+      {"domain", 0, decode_domain, 0},
+      {"walls", 1, decode_walls, 0},
+      {"fluid", 0, decode_fluid, offsetof(struct config_case, fluid)},
+      {"time", 1, decode_time, offsetof(struct config_case, time)},
+      {"output", 1, decode_output, offsetof(struct config_case, output)},
+      {"probes", 0, decode_probes, 0},
+  };
+  yaml_node_t *root = yaml_document_get_root_node(ctx->doc);
+  if (!root || root->type != YAML_MAPPING_NODE) return config_fail(ctx, root ? 1 : 0, "expected a mapping");
+  int status = check_keys(ctx, 1, config_top_keys);
+  default_name(c->path, c->name, sizeof c->name);
+  c->gravity[0] = 0, c->gravity[1] = 0, c->gravity[2] = -9.81;
+  for (size_t i = 0; i < sizeof keys / sizeof keys[0] && status == CORE_OK; i++) {
+    int value = lookup(ctx, 1, keys[i].key);
+    if (!value && keys[i].required) return fail_missing(ctx, 1, keys[i].key);
+    if (value) status = decode_under(ctx, keys[i].key, value, keys[i].fn, (char *)c + keys[i].offset);
+  }
+  return status;
+}

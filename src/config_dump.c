@@ -1,0 +1,206 @@
+/* config dump: the resolved case as YAML text, every key written with its
+ * value (defaults included) in schema order. Numbers use the shortest text that
+ * reads back exactly, so loading the dump rebuilds an identical struct and
+ * dumping that again gives the same text (and the same hash). */
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "config_priv.h"
+
+struct out {
+  char *s;
+  size_t len, cap;
+};
+
+static void put(struct out *o, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void put(struct out *o, const char *fmt, ...) {
+  for (;;) {
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(o->s + o->len, o->cap - o->len, fmt, ap);
+    va_end(ap);
+    CORE_ASSERT(n >= 0);
+    if ((size_t)n < o->cap - o->len) {
+      o->len += (size_t)n;
+      return;
+    }
+    o->cap = 2 * o->cap + (size_t)n;
+    o->s = core_realloc(o->s, o->cap);
+  }
+}
+
+static void put_number(struct out *o, double v) {
+  char text[32];
+  config_format_number(text, v);
+  put(o, "%s", text);
+}
+
+static void put_vec3(struct out *o, const double v[3]) {
+  put(o, "[");
+  for (int k = 0; k < 3; k++) {
+    if (k) put(o, ", ");
+    put_number(o, v[k]);
+  }
+  put(o, "]");
+}
+
+/* Names are always double-quoted so that any text survives the round trip. */
+static void put_string(struct out *o, const char *s) {
+  put(o, "\"");
+  for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+    if (*p == '"' || *p == '\\') put(o, "\\%c", *p);
+    else if (*p < 0x20 || *p == 0x7f) put(o, "\\x%02x", *p);
+    else put(o, "%c", *p);
+  }
+  put(o, "\"");
+}
+
+/* Starts the line of one key at indent `ind`; the first key of a sequence item
+ * (*item set) carries the "- " marker in the last two columns of the indent. */
+static void start_key(struct out *o, int ind, int *item, const char *key) {
+  if (item && *item) {
+    put(o, "%*s- ", ind - 2, "");
+    *item = 0;
+  } else {
+    put(o, "%*s", ind, "");
+  }
+  put(o, "%s:", key);
+}
+
+static void put_value(struct out *o, const struct config_field *f, const void *base) {
+  const char *p = (const char *)base + f->offset;
+  switch (f->type) {
+  case FIELD_NUM: put_number(o, *(const double *)p); break;
+  case FIELD_INT: put(o, "%d", *(const int *)p); break;
+  case FIELD_INT64: put(o, "%lld", (long long)*(const int64_t *)p); break;
+  case FIELD_BOOL: put(o, "%s", *(const int *)p ? "true" : "false"); break;
+  case FIELD_ENUM: put(o, "%s", f->names[*(const int *)p]); break;
+  case FIELD_FRONT: {
+    const struct config_output *out = base;
+    put(o, "%s", f->names[2 * out->front_axis + (out->front_sign < 0)]);
+    break;
+  }
+  case FIELD_VEC3: put_vec3(o, (const double *)p); break;
+  case FIELD_CUSTOM: break;
+  }
+}
+
+/* The non-custom keys of a section, one per line. */
+static void put_rows(struct out *o, const struct config_section *s, const void *base, int ind,
+                     int *item) {
+  for (int i = 0; i < s->n_field; i++) {
+    if (s->field[i].type == FIELD_CUSTOM) continue;
+    start_key(o, ind, item, s->field[i].key);
+    put(o, " ");
+    put_value(o, &s->field[i], base);
+    put(o, "\n");
+  }
+}
+
+/* A section as one flow mapping: "{a: 1, b: [0, 0, 0]}". */
+static void put_flow(struct out *o, const struct config_section *s, const void *base) {
+  put(o, "{");
+  for (int i = 0; i < s->n_field; i++) {
+    put(o, "%s%s: ", i ? ", " : "", s->field[i].key);
+    put_value(o, &s->field[i], base);
+  }
+  put(o, "}");
+}
+
+static void put_shape(struct out *o, const struct geom *g, const struct config_placement *place,
+                      int index, int ind, int *item) {
+  const struct geom_node *n = &g->node[index];
+  start_key(o, ind, item, config_shape_kinds[n->kind]);
+  if (n->kind < GEOM_UNION) {
+    put(o, " ");
+    put_flow(o, &config_primitive_section[n->kind], n);
+    put(o, "\n");
+  } else {
+    put(o, "\n");
+    for (int i = 0; i < n->n_children; i++) {
+      int first = 1;
+      put_shape(o, g, place, g->child[n->first_child + i], ind + 4, &first);
+    }
+  }
+  start_key(o, ind, item, "side");
+  put(o, " %s\n", config_side_names[n->outside ? 1 : 0]);
+  /* a struct not built by config_load may lack the placements: write none */
+  const struct config_placement *pl = place ? &place[index] : NULL;
+  if (pl && pl->has_rotate) {
+    start_key(o, ind, item, "rotate");
+    put(o, " ");
+    put_flow(o, &config_rotate_section, pl);
+    put(o, "\n");
+  }
+  if (pl && pl->has_translate) {
+    start_key(o, ind, item, "translate");
+    put(o, " ");
+    put_vec3(o, pl->translate);
+    put(o, "\n");
+  }
+}
+
+static void put_walls(struct out *o, const struct config_case *c) {
+  put(o, "walls:\n");
+  for (int w = 0; w < c->walls.n_obj; w++) {
+    int item = 1;
+    start_key(o, 4, &item, "name");
+    put(o, " ");
+    put_string(o, c->walls.name[w]);
+    put(o, "\n");
+    start_key(o, 4, &item, "shape");
+    put(o, "\n");
+    put_shape(o, &c->walls, c->wall_place, c->walls.root[w], 6, NULL);
+  }
+}
+
+static void put_fluid(struct out *o, const struct config_fluid *f) {
+  put(o, "fluid:\n");
+  put_rows(o, &config_fluid_section, f, 2, NULL);
+  put(o, "  regions:\n");
+  for (int r = 0; r < f->regions.n_obj; r++) {
+    int item = 1;
+    start_key(o, 6, &item, "shape");
+    put(o, "\n");
+    put_shape(o, &f->regions, f->region_place, f->regions.root[r], 8, NULL);
+    struct config_region_entry entry;
+    memcpy(entry.velocity, f->region_velocity[r], sizeof entry.velocity);
+    put_rows(o, &config_region_section, &entry, 6, &item);
+  }
+}
+
+static void put_probes(struct out *o, const struct config_case *c) {
+  put(o, c->n_probes ? "probes:\n" : "probes: []\n");
+  for (int i = 0; i < c->n_probes; i++) {
+    int item = 1;
+    start_key(o, 4, &item, "name");
+    put(o, " ");
+    put_string(o, c->probes[i].name);
+    put(o, "\n");
+    put_rows(o, &config_probe_section, &c->probes[i], 4, &item);
+  }
+}
+
+char *config_dump(const struct config_case *c) {
+  struct out o = {core_alloc(4096), 0, 4096};
+  o.s[0] = '\0';
+  put(&o, "# resolved by demsph\n");
+  put(&o, "name: ");
+  put_string(&o, c->name);
+  put(&o, "\ngravity: ");
+  put_vec3(&o, c->gravity);
+  put(&o, "\n");
+  if (c->has_domain) {
+    put(&o, "domain:\n");
+    put_rows(&o, &config_domain_section, c, 2, NULL);
+  }
+  put_walls(&o, c);
+  if (c->fluid.present) put_fluid(&o, &c->fluid);
+  put(&o, "time:\n");
+  put_rows(&o, &config_time_section, &c->time, 2, NULL);
+  put(&o, "output:\n");
+  put_rows(&o, &config_output_section, &c->output, 2, NULL);
+  put_probes(&o, c);
+  return o.s;
+}

@@ -1,0 +1,143 @@
+/* config schema: every key of the case file with its type, default and range,
+ * in the order the docs list them. Decoding (config_decode.c) and dumping
+ * (config_dump.c) both walk these tables, so a key cannot be read without
+ * also being written back. Keep docs/case-format.md in step with this file. */
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "config_priv.h"
+
+/* Enum fields are written through int pointers. */
+_Static_assert(sizeof(enum kernel_kind) == sizeof(int), "enum size");
+_Static_assert(sizeof(enum config_density_method) == sizeof(int), "enum size");
+_Static_assert(sizeof(enum config_wall_shear) == sizeof(int), "enum size");
+_Static_assert(sizeof(enum config_probe_quantity) == sizeof(int), "enum size");
+
+#define INF HUGE_VAL
+/* Row builders: a numeric range is (lo_kind lo, hi hi_kind). */
+#define NUM(k, s, f, req, d, lk, l, h, hk) {k, FIELD_NUM, offsetof(s, f), req, d, lk, hk, l, h, NULL}
+#define INT(k, t, s, f, d, l) {k, t, offsetof(s, f), 0, d, BOUND_CLOSED, BOUND_NONE, l, INF, NULL}
+#define BOOL(k, s, f, d) {k, FIELD_BOOL, offsetof(s, f), 0, d, BOUND_NONE, BOUND_NONE, 0, 0, NULL}
+#define ENUM(k, s, f, names) {k, FIELD_ENUM, offsetof(s, f), 0, 0, BOUND_NONE, BOUND_NONE, 0, 0, names}
+#define VEC3(k, s, f, req) {k, FIELD_VEC3, offsetof(s, f), req, 0, BOUND_NONE, BOUND_NONE, 0, 0, NULL}
+#define CUSTOM(k, req) {k, FIELD_CUSTOM, 0, req, 0, BOUND_NONE, BOUND_NONE, 0, 0, NULL}
+#define SECTION(rows) {rows, (int)(sizeof rows / sizeof rows[0])}
+
+const char *const config_top_keys[] = {"name", "gravity", "domain", "walls", "fluid",
+                                       "time", "output", "probes", NULL};
+const char *const config_shape_kinds[] = {"box",   "sphere",       "cylinder",   "capsule",
+                                          "plane", "union",        "intersection",
+                                          "difference", NULL};
+const char *const config_shape_keys[] = {"box",   "sphere",       "cylinder",   "capsule",
+                                         "plane", "union",        "intersection",
+                                         "difference", "side", "rotate", "translate", NULL};
+const char *const config_front_names[] = {"+x", "-x", "+y", "-y", "+z", "-z", NULL};
+const char *const config_side_names[] = {"inside", "outside", NULL};
+const char *const config_quantity_names[] = {"pressure", "velocity", "density", NULL};
+/* indexed by the enum values of kernel.h / config.h */
+static const char *const kernel_names[] = {"wendland-c2", "cubic-spline", NULL};
+static const char *const density_method_names[] = {"continuity", "summation", NULL};
+static const char *const wall_shear_names[] = {"no-slip", "free-slip", NULL};
+
+#define F struct config_fluid
+static const struct config_field fluid_rows[] = {
+    NUM("density", F, density, 1, 0, BOUND_OPEN, 0, INF, BOUND_NONE),
+    NUM("viscosity", F, viscosity, 0, 1e-3, BOUND_CLOSED, 0, INF, BOUND_NONE),
+    NUM("dx", F, dx, 1, 0, BOUND_OPEN, 0, INF, BOUND_NONE),
+    NUM("h_factor", F, h_factor, 0, 1.5, BOUND_CLOSED, 1, 3, BOUND_CLOSED),
+    ENUM("kernel", F, kernel, kernel_names),
+    NUM("sound_speed", F, sound_speed, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
+    NUM("sound_speed_factor", F, sound_speed_factor, 0, 10, BOUND_CLOSED, 1, INF, BOUND_NONE),
+    NUM("eos_gamma", F, eos_gamma, 0, 7, BOUND_CLOSED, 1, 10, BOUND_CLOSED),
+    ENUM("density_method", F, density_method, density_method_names),
+    NUM("delta", F, delta, 0, 0.1, BOUND_CLOSED, 0, 1, BOUND_CLOSED),
+    NUM("artificial_viscosity", F, alpha, 0, 0.02, BOUND_CLOSED, 0, INF, BOUND_NONE),
+    ENUM("wall_shear", F, wall_shear, wall_shear_names),
+    BOOL("pressure_floor", F, pressure_floor, 0),
+    NUM("wall_guard", F, wall_guard, 0, 0.25, BOUND_OPEN, 0, 0.5, BOUND_CLOSED),
+    BOOL("hydrostatic_init", F, hydrostatic_init, 1),
+    NUM("gamma_grid_dx", F, gamma_grid_dx, 0, 0, BOUND_NONE, 0, 0, BOUND_NONE),
+    CUSTOM("regions", 1),
+};
+#undef F
+
+#define T struct config_time
+static const struct config_field time_rows[] = {
+    NUM("end", T, end, 1, 0, BOUND_OPEN, 0, INF, BOUND_NONE),
+    NUM("cfl", T, cfl, 0, 0.25, BOUND_OPEN, 0, 1, BOUND_CLOSED),
+    NUM("force_factor", T, force_factor, 0, 0.25, BOUND_OPEN, 0, 1, BOUND_CLOSED),
+    NUM("viscous_factor", T, visc_factor, 0, 0.125, BOUND_OPEN, 0, 1, BOUND_CLOSED),
+    NUM("dt_max", T, dt_max, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
+    NUM("dt_min", T, dt_min, 0, 1e-9, BOUND_OPEN, 0, INF, BOUND_NONE),
+    INT("max_steps", FIELD_INT64, T, max_steps, 0, 0),
+};
+#undef T
+
+#define O struct config_output
+static const struct config_field output_rows[] = {
+    NUM("interval", O, interval, 1, 0, BOUND_OPEN, 0, INF, BOUND_NONE),
+    BOOL("vtk", O, vtk, 1),
+    {"front", FIELD_FRONT, offsetof(O, front_axis), 0, 0, BOUND_NONE, BOUND_NONE, 0, 0,
+     config_front_names},
+    INT("front_min_neighbours", FIELD_INT, O, front_min_neighbours, 4, 0),
+    NUM("walls_dx", O, walls_dx, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
+    NUM("log_interval", O, log_interval, 0, 10, BOUND_OPEN, 0, INF, BOUND_NONE),
+};
+#undef O
+
+static const struct config_field domain_rows[] = {
+    VEC3("min", struct config_case, domain_lo, 1),
+    VEC3("max", struct config_case, domain_hi, 1),
+};
+static const struct config_field wall_rows[] = {CUSTOM("name", 0), CUSTOM("shape", 1)};
+static const struct config_field region_rows[] = {
+    CUSTOM("shape", 1),
+    VEC3("velocity", struct config_region_entry, velocity, 0),
+};
+static const struct config_field probe_rows[] = {
+    CUSTOM("name", 1),
+    VEC3("point", struct config_probe, point, 1),
+    ENUM("quantity", struct config_probe, quantity, config_quantity_names),
+};
+static const struct config_field rotate_rows[] = {
+    VEC3("axis", struct config_placement, axis, 1),
+    NUM("degrees", struct config_placement, degrees, 1, 0, BOUND_NONE, 0, 0, BOUND_NONE),
+};
+
+#define G struct geom_node
+static const struct config_field box_rows[] = {VEC3("min", G, a, 1), VEC3("max", G, b, 1)};
+static const struct config_field sphere_rows[] = {
+    VEC3("center", G, a, 1),
+    NUM("radius", G, r, 1, 0, BOUND_OPEN, 0, INF, BOUND_NONE),
+};
+static const struct config_field segment_rows[] = { /* cylinder and capsule */
+    VEC3("p0", G, a, 1),
+    VEC3("p1", G, b, 1),
+    NUM("radius", G, r, 1, 0, BOUND_OPEN, 0, INF, BOUND_NONE),
+};
+static const struct config_field plane_rows[] = {VEC3("point", G, a, 1), VEC3("normal", G, b, 1)};
+#undef G
+
+const struct config_section config_fluid_section = SECTION(fluid_rows);
+const struct config_section config_time_section = SECTION(time_rows);
+const struct config_section config_output_section = SECTION(output_rows);
+const struct config_section config_domain_section = SECTION(domain_rows);
+const struct config_section config_wall_section = SECTION(wall_rows);
+const struct config_section config_region_section = SECTION(region_rows);
+const struct config_section config_probe_section = SECTION(probe_rows);
+const struct config_section config_rotate_section = SECTION(rotate_rows);
+const struct config_section config_primitive_section[GEOM_UNION] = {
+    [GEOM_BOX] = SECTION(box_rows),
+    [GEOM_SPHERE] = SECTION(sphere_rows),
+    [GEOM_CYLINDER] = SECTION(segment_rows),
+    [GEOM_CAPSULE] = SECTION(segment_rows),
+    [GEOM_PLANE] = SECTION(plane_rows),
+};
+
+void config_format_number(char out[32], double v) {
+  for (int digits = 15; digits <= 17; digits++) {
+    snprintf(out, 32, "%.*g", digits, v);
+    if (strtod(out, NULL) == v) return;
+  }
+}
