@@ -80,6 +80,14 @@ double geom_phi(const struct geom *g, const double x[3], double grad[3], int *wh
 int geom_bounds_object(const struct geom *g, int obj, double lo[3], double hi[3]);
 int geom_bounds(const struct geom *g, double lo[3], double hi[3]);
 
+/* What the domain looks like inside the ball |y - x| < radius, decided exactly
+ * from the primitives (no sampling): entirely inside or outside, FLAT (one
+ * half space: the plane at signed distance *d from x with unit normal n into
+ * the domain; φ(x) = *d then), or COMPLEX (edges, corners, curved walls, or
+ * anything not provably one of the others). n and d may be NULL. */
+enum geom_ball { GEOM_BALL_IN = 0, GEOM_BALL_OUT, GEOM_BALL_FLAT, GEOM_BALL_COMPLEX };
+enum geom_ball geom_ball_class(const struct geom *g, const double x[3], double radius, double n[3], double *d);
+
 /* --- sampled field: φ on a regular grid, trilinear value and gradient --- */
 struct geom_grid {
   double lo[3];   /* position of node (0,0,0) [m] */
@@ -94,10 +102,13 @@ void geom_grid_free(struct geom_grid *gr);
 double geom_grid_eval(const struct geom_grid *gr, const double x[3], double grad[3]);
 
 /* --- wall kernel fraction γ (method.md §2, §5) ---
- * γ(x) = ∫_domain W(|x − y|, h) dy. Stored as the flat-wall value γ_flat(φ(x))
- * from a 1-D table plus a residual R(x) = γ − γ_flat(φ) sampled on a grid near
- * the walls, so that flat walls are exact to table precision and edges,
- * corners and curved walls are corrected by the grid. */
+ * γ(x) = ∫_domain W(|x − y|, h) dy = G(ψ(x)), G the flat-wall (half-space)
+ * value from a 1-D table, ψ the "equivalent flat-wall distance": ψ = φ where
+ * the kernel sees one flat wall or none (so flat walls are exact to table
+ * precision), ψ = G⁻¹(γ) integrated on a grid near edges, corners and curved
+ * walls, interpolated from node values and gradients (cubic Hermite). A
+ * residual R = γ − G(φ) would inherit the kink of φ on an edge's medial
+ * surface and interpolate badly; ψ is as smooth as γ. */
 struct geom_gamma {
   struct kernel kern;       /* the kernel γ belongs to (h included) */
   int n_table;              /* entries of the flat-wall table over φ in [0, 2h] */
@@ -105,8 +116,9 @@ struct geom_gamma {
   double *table;            /* γ_flat at table nodes */
   double *table_deriv;      /* dγ_flat/dφ at table nodes */
   int has_residual;         /* 0: flat-wall table only */
-  struct geom_grid residual;/* R on a grid (0 far from walls) */
-  size_t n_residual_nodes;  /* nodes where R was integrated (for the log) */
+  struct geom_grid residual;/* ψ = G⁻¹(γ) on a grid (= φ where one flat wall or none is in reach) */
+  struct geom_grid residual_grad[3]; /* ∇ψ at the same nodes (cubic Hermite interpolation) */
+  size_t n_residual_nodes;  /* nodes where the kernel was integrated (for the log) */
   double build_seconds;     /* time spent building (for demsph check) */
 };
 

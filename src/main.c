@@ -143,7 +143,7 @@ static int write_used_case(const struct config_case *c, const char *outdir, stru
 }
 
 static int cmd_run(const struct cli_args *a, struct config_case *c, struct sim *s) {
-  char outdir[4200];
+  char outdir[4096];
   if (a->outdir)
     snprintf(outdir, sizeof outdir, "%s", a->outdir);
   else

@@ -117,8 +117,11 @@ static void set_initial_density(struct sim *s, const size_t *starts) {
     for (size_t a = starts[r]; a < starts[r + 1]; a++) {
       double rho = fl->density;
       if (fl->hydrostatic_init && gn > 0.0) {
+        /* exact Tait hydrostatics, dp/dz = −ρ(p) g: ρ = ρ0 (1 + (γ−1) g d / c0²)^(1/(γ−1)),
+         * so that the profile matches the δ-SPH hydrostatic correction (sph_iact.h) */
         const double depth = top - height_of(cfg->gravity, p->x[a], p->y[a], p->z[a]);
-        rho = sph_eos_density(&s->sph, fl->density * gn * depth);
+        const double gm1 = fl->eos_gamma - 1.0;
+        rho = fl->density * pow(1.0 + gm1 * gn * depth / (s->sph.c0 * s->sph.c0), 1.0 / gm1);
       }
       p->dens[a] = p->dens_eval[a] = rho;
       p->mass[a] = rho * fl->dx * fl->dx * fl->dx;

@@ -212,9 +212,11 @@ int sim_run(struct sim *s, const char *outdir, const struct sim_observer *obs, s
   }
   if (!rc) {
     const double el = core_time() - t0;
-    run_log(&o, "done: %lld steps, t = %.6g s, %.1f s wall, %.3g particle-steps/s, %llu wall clamps",
+    run_log(&o,
+            "done: %lld steps, t = %.6g s, %.1f s wall in the step loop, particle_steps_per_s=%.4g, "
+            "peak_rss_mb=%.1f, %llu wall clamps",
             (long long)s->step, s->t, el, el > 0 ? (double)(s->step - steps0) * (double)s->fluid.n_local / el : 0.0,
-            (unsigned long long)s->wall_clamps);
+            (double)core_peak_rss() / 1e6, (unsigned long long)s->wall_clamps);
   }
   close_outputs(&o);
   return rc;

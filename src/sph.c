@@ -129,6 +129,14 @@ void sph_density_summation(const struct sph_params *prm, const struct nbr_grid *
   }
 }
 
+/* Hydrostatic density as a function of q = g·Δx about density ρ:
+ * dρ/dq = ρ/c² = k1 with c² = c0² (ρ/ρ0)^(γ−1), and d²ρ/dq² = (2 − γ) k1²/ρ. */
+static void hydrostatic_expansion(const struct sph_params *prm, double rho, double *k1, double *k2) {
+  const double c2 = prm->c0 * prm->c0 * pow(rho / prm->rho0, prm->eos_gamma - 1.0);
+  *k1 = rho / c2;
+  *k2 = (2.0 - prm->eos_gamma) * (*k1) * (*k1) / rho;
+}
+
 /* Wall terms of particle a, added after the neighbour sums (method.md §2-§3). */
 static void finish_particle(const struct sph_params *prm, struct part_fluid *p, size_t a,
                             const struct sph_iact_sums *s) {
@@ -137,12 +145,17 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
   const double gg[3] = {p->ggx[a], p->ggy[a], p->ggz[a]};
   const double w[3] = {p->wx[a], p->wy[a], p->wz[a]};
   /* boundary correction of the pressure term (Ferrand et al. 2013 form):
-   * ε (p_a + p_w,a)/(γ_a n_a) ∇γ_a with ε = 1 */
+   * ε (p_a + p_w,a)/(γ_a n_a) ∇γ_a with ε = 1. Known weakness: on a lattice
+   * the pair sum's zero-order part misses the continuum ∇γ by 4-18 % in the
+   * first two layers (docs/physics-notes.md), a spurious force of order g at
+   * the floor of a 0.1 m column. Taking the wall term's magnitude from the
+   * discrete sum instead removes that error but also the wall's restoring
+   * force, and particles then drift into the walls. */
   const double wall_p = (p->pres[a] + p->pres_wall[a]) * inv_gamma / rho;
+  const double grad_len = sqrt(vec3_dot(gg, gg));
   double acc[3] = {inv_gamma * s->ax + wall_p * gg[0] + prm->gravity[0],
                    inv_gamma * s->ay + wall_p * gg[1] + prm->gravity[1],
                    inv_gamma * s->az + wall_p * gg[2] + prm->gravity[2]};
-  const double grad_len = sqrt(vec3_dot(gg, gg));
   if (prm->no_slip && grad_len > 0.0) {
     /* no-slip wall shear: τ_w = μ u_t / d spread over the kernel's share of the
      * wall surface, |∇γ|, and normalised like the bulk terms by 1/γ */
@@ -172,9 +185,9 @@ void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct p
       .two_mu = 2.0 * prm->mu,
       .alpha_c0_h = prm->alpha * prm->c0 * h,
       .eta2 = 0.01 * h * h,
-      .hydro_gx = prm->rho0 * prm->gravity[0] / (prm->c0 * prm->c0),
-      .hydro_gy = prm->rho0 * prm->gravity[1] / (prm->c0 * prm->c0),
-      .hydro_gz = prm->rho0 * prm->gravity[2] / (prm->c0 * prm->c0),
+      .gx = prm->gravity[0],
+      .gy = prm->gravity[1],
+      .gz = prm->gravity[2],
   };
   double *xp = work; /* p/ρ² of every particle, so the pair loop has no division for it */
 #pragma omp parallel for schedule(static)
@@ -185,8 +198,9 @@ void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct p
   for (size_t a = 0; a < n; a++) {
     uint32_t begin[9], end[9];
     nbr_strips(g, g->key[a], begin, end);
-    const struct sph_iact_self self = {p->x[a], p->y[a], p->z[a], p->wx[a], p->wy[a],
-                                       p->wz[a], p->dens_eval[a], xp[a]};
+    struct sph_iact_self self = {p->x[a], p->y[a], p->z[a], p->wx[a], p->wy[a], p->wz[a],
+                                 p->dens_eval[a], xp[a], 0.0, 0.0};
+    hydrostatic_expansion(prm, self.rho, &self.hydro_k1, &self.hydro_k2);
     struct sph_iact_sums s = {0};
     for (int st = 0; st < 9; st++)
       for (uint32_t b = begin[st]; b < end[st]; b++) {

@@ -15,6 +15,7 @@ struct sph_iact_sums {
 /* Properties of the particle the sums belong to. */
 struct sph_iact_self {
   double x, y, z, wx, wy, wz, rho, xp; /* xp = p/ρ² (ε = 1) */
+  double hydro_k1, hydro_k2; /* hydrostatic density expansion about this particle */
 };
 
 /* Constants of a sweep. */
@@ -22,7 +23,7 @@ struct sph_iact_consts {
   double two_mu;         /* 2μ: Morris laminar term with μ_a = μ_b */
   double alpha_c0_h;     /* α c0 h: Monaghan artificial viscosity */
   double eta2;           /* 0.01 h²: keeps the viscous terms finite at r → 0 */
-  double hydro_gx, hydro_gy, hydro_gz; /* ρ0 g / c0²: linearised hydrostatic density difference */
+  double gx, gy, gz; /* gravity [m/s^2] */
 };
 
 /* One neighbour b at squared distance r2 (> 0, inside the support) with
@@ -36,8 +37,10 @@ static inline void sph_iact_force(const struct sph_iact_consts *k, const struct 
   const double mf = mb * f;
   /* continuity: m_b (u_a − u_b)·∇W, ∇_a W = f (x_a − x_b) */
   s->div += mf * u_dot_x;
-  /* pressure, variational pair form: −m_b (X_a + X_b) ∇W */
+  const double inv_rhob = 1.0 / rhob;
+  /* pressure, variational pair form: −m_b (X_a + X_b) ∇W (exactly antisymmetric) */
   double coef_x = -mf * (a->xp + xpb);
+
   const double inv_r2e = 1.0 / (r2 + k->eta2);
   /* Monaghan artificial viscosity on approaching pairs only */
   if (u_dot_x < 0.0) {
@@ -45,14 +48,18 @@ static inline void sph_iact_force(const struct sph_iact_consts *k, const struct 
     coef_x -= mf * pi_ab;
   }
   /* Morris laminar viscosity: m_b (μ_a+μ_b)/(ρ_a ρ_b) (x·∇W)/(r²+η²) (u_a − u_b) */
-  const double coef_u = mf * k->two_mu * r2 * inv_r2e / (a->rho * rhob);
+  const double coef_u = mf * k->two_mu * r2 * inv_r2e * inv_rhob / a->rho;
   s->ax += coef_x * dx + coef_u * ux;
   s->ay += coef_x * dy + coef_u * uy;
   s->az += coef_x * dz + coef_u * uz;
   /* δ-SPH (Molteni & Colagrossi 2009) with the hydrostatic part removed
-   * (Fourtakas et al. 2019): ρ^H_b − ρ^H_a = ρ0 g·(x_b − x_a)/c0² */
-  const double rho_h = -(k->hydro_gx * dx + k->hydro_gy * dy + k->hydro_gz * dz);
-  s->diff += (mb / rhob) * (rhob - a->rho - rho_h) * f;
+   * (Fourtakas et al. 2019). ρ^H_b − ρ^H_a is expanded to second order in
+   * q = g·(x_b − x_a) about particle a, so that the curvature of the Tait
+   * hydrostatic profile does not diffuse mass (a first-order version drifts
+   * the pressure by several per cent of ρgH per second). */
+  const double q = -(k->gx * dx + k->gy * dy + k->gz * dz);
+  const double rho_h = q * (a->hydro_k1 + 0.5 * a->hydro_k2 * q);
+  s->diff += mb * inv_rhob * (rhob - a->rho - rho_h) * f;
   s->nn += 1;
 }
 

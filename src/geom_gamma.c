@@ -1,0 +1,440 @@
+/* geom_gamma: the wall kernel fraction γ(x) = ∫_domain W(|x − y|, h) dy and
+ * its gradient (method.md §2, §5).
+ *
+ * Flat walls: γ = G(φ) with G the kernel's half-space integral, tabulated
+ * once over [0, 2h] and interpolated by cubic Hermite (value and slope).
+ *
+ * Edges, corners, curved walls: the grid holds ψ = G⁻¹(γ), the "equivalent
+ * flat-wall distance" of the integrated γ, with its gradient, and
+ * γ = G(ψ_interpolated). Why ψ and not a residual R = γ − G(φ): φ has a
+ * gradient kink on the medial surface of every edge (φ = min of two face
+ * distances), so R has kinks of slope ~0.5/h there, and interpolating R at
+ * spacing h/2 is wrong by up to ~0.07 in γ between nodes. ψ is as smooth as
+ * γ and equals φ (exactly linear) wherever the kernel sees one flat wall.
+ * Why Hermite and not trilinear: near an edge γ ≈ G(a) G(b) is curved along
+ * the second wall's distance b too, and trilinear interpolation at h/2
+ * misses by ~2e-2; cubic Hermite from node values and gradients by ~1e-3.
+ *
+ * Nodes are integrated only where the kernel ball is not provably a half
+ * space (geom_ball_class); elsewhere ψ = φ. The integral at a node: rays in
+ * N spherical-Fibonacci directions; along each, the inside segments [a, b]
+ * within 2h contribute M(b) − M(a) to γ (M the kernel's ball mass) and
+ * −s (K(b) − K(a)) to ∇γ (K(t) = 4π ∫_0^t W'(r) r² dr). The same directions
+ * against the tangent plane (φ(x), ∇φ(x)) give the flat part's quadrature,
+ * which is subtracted and replaced by the exact G(φ), G'(φ)∇φ: the angular
+ * quadrature error of the flat part cancels. */
+#include "geom.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#define GAMMA_TABLE_N 2001 /* flat-wall table entries over [0, 2h] */
+/* Ray directions per integrated node: 256 gives node errors <~1e-3 near box
+ * edges (5e-4 at 512, for twice the build time); interpolation between
+ * nodes dominates the error anyway. */
+#define GAMMA_N_DIR 256
+
+/* Everything the node integration needs, shared read-only by the threads. */
+struct gamma_ctx {
+  const struct geom *walls;
+  const struct kernel *k;
+  const double *dir; /* n_dir unit vectors */
+  int n_dir;
+  double step_min; /* march step where |φ| is smaller than this */
+  double tol_t;    /* crossing tolerance along the ray */
+  double a0;       /* G'(0) = A(0), the half-space derivative at the wall */
+  double dt;       /* spacing of the radial tables over [0, 2h] */
+  double *m, *dm;  /* M(t) = ball mass and M'(t) = 4π t² W */
+  double *kk, *dk; /* K(t) = 4π ∫_0^t W' r² dr and K'(t) = 4π t² W' */
+};
+
+/* ------------------------------------------------------------ flat table */
+
+static void build_table(struct geom_gamma *gg) {
+  gg->n_table = GAMMA_TABLE_N;
+  gg->table_dphi = gg->kern.support / (GAMMA_TABLE_N - 1);
+  gg->table = core_alloc(GAMMA_TABLE_N * sizeof *gg->table);
+  gg->table_deriv = core_alloc(GAMMA_TABLE_N * sizeof *gg->table_deriv);
+  for (int i = 0; i < GAMMA_TABLE_N; i++) {
+    double phi = i * gg->table_dphi;
+    gg->table[i] = kernel_halfspace(&gg->kern, phi);
+    gg->table_deriv[i] = kernel_halfspace_deriv(&gg->kern, phi);
+  }
+}
+
+/* Cubic Hermite interpolation of a table of values y and slopes dy at
+ * spacing dp from 0, at 0 <= a < (n - 1) dp; *deriv receives the slope. */
+static double hermite_table(const double *y, const double *dy, int n, double dp, double a, double *deriv) {
+  double s = a / dp;
+  int i = (int)s;
+  if (i > n - 2) i = n - 2;
+  double u = s - i;
+  double y0 = y[i], y1 = y[i + 1], m0 = dy[i] * dp, m1 = dy[i + 1] * dp;
+  double u2 = u * u, w = 1.0 - u;
+  *deriv = (6.0 * u * (u - 1.0) * (y0 - y1) + (3.0 * u2 - 4.0 * u + 1.0) * m0 + (3.0 * u2 - 2.0 * u) * m1) / dp;
+  return (1.0 + 2.0 * u) * w * w * y0 + u * w * w * m0 + u2 * (3.0 - 2.0 * u) * y1 - u2 * w * m1;
+}
+
+/* G(φ) and G'(φ) from the table; G(−φ) = 1 − G(φ) covers φ < 0. */
+static double gamma_flat(const struct geom_gamma *gg, double phi, double *deriv) {
+  double a = fabs(phi);
+  if (a >= gg->kern.support) {
+    *deriv = 0.0;
+    return phi > 0.0 ? 1.0 : 0.0;
+  }
+  double v = hermite_table(gg->table, gg->table_deriv, gg->n_table, gg->table_dphi, a, deriv);
+  return phi >= 0.0 ? v : 1.0 - v;
+}
+
+/* ψ = G⁻¹(γ) by safeguarded Newton on the closed form. */
+static double gamma_invert(const struct kernel *k, double gamma) {
+  double lo = -k->support, hi = k->support, x = 0.0;
+  if (gamma <= 0.0) return lo;
+  if (gamma >= 1.0) return hi;
+  for (int it = 0; it < 100; it++) {
+    double f = kernel_halfspace(k, x) - gamma;
+    if (f > 0.0) hi = x;
+    else lo = x;
+    double d = kernel_halfspace_deriv(k, x);
+    double xn = d > 0.0 ? x - f / d : 0.5 * (lo + hi);
+    if (!(xn > lo && xn < hi)) xn = 0.5 * (lo + hi);
+    if (fabs(xn - x) <= 1e-15 * k->support || hi - lo <= 1e-15 * k->support) return xn;
+    x = xn;
+  }
+  return x;
+}
+
+/* ------------------------------------------------------- ray integration */
+
+/* The two radial antiderivatives a ray segment needs. */
+struct ray_sum {
+  double m; /* Σ M(b) − M(a): the kernel mass on the segments */
+  double k; /* Σ K(b) − K(a), K(t) = 4π ∫_0^t W'(r) r² dr */
+};
+
+/* K(t) = 4π [W(t) t² − 2 ∫_0^t W r dr] by parts, with ∫_0^t W r dr =
+ * (A(0) − A(t)) / 2π from the half-space derivative A. */
+static double kernel_k(const struct kernel *k, double a0, double t) {
+  return 4.0 * 3.14159265358979323846 * kernel_w(k, t) * t * t - 4.0 * (a0 - kernel_halfspace_deriv(k, t));
+}
+
+/* M and K are evaluated at every ray crossing: tabulate them (cubic Hermite
+ * with exact slopes, error ~1e-13) instead of the closed forms. */
+static void radial_tables(struct gamma_ctx *c) {
+  const double four_pi = 4.0 * 3.14159265358979323846;
+  int n = GAMMA_TABLE_N;
+  c->dt = c->k->support / (n - 1);
+  c->m = core_alloc(4 * (size_t)n * sizeof *c->m);
+  c->dm = c->m + n;
+  c->kk = c->m + 2 * n;
+  c->dk = c->m + 3 * n;
+  for (int i = 0; i < n; i++) {
+    double t = i * c->dt;
+    c->m[i] = kernel_ball_mass(c->k, t);
+    c->dm[i] = four_pi * t * t * kernel_w(c->k, t);
+    c->kk[i] = kernel_k(c->k, c->a0, t);
+    c->dk[i] = four_pi * t * t * kernel_dw(c->k, t);
+  }
+}
+
+static void add_segment(const struct gamma_ctx *c, double a, double b, struct ray_sum *r) {
+  int n = GAMMA_TABLE_N;
+  double T = c->k->support, d;
+  /* the ends 0 and 2h are the common case: M(0) = K(0) = 0 */
+  if (b >= T) {
+    r->m += 1.0;
+    r->k += c->kk[n - 1];
+  } else if (b > 0.0) {
+    r->m += hermite_table(c->m, c->dm, n, c->dt, b, &d);
+    r->k += hermite_table(c->kk, c->dk, n, c->dt, b, &d);
+  }
+  if (a >= T) {
+    r->m -= 1.0;
+    r->k -= c->kk[n - 1];
+  } else if (a > 0.0) {
+    r->m -= hermite_table(c->m, c->dm, n, c->dt, a, &d);
+    r->k -= hermite_table(c->kk, c->dk, n, c->dt, a, &d);
+  }
+}
+
+static double phi_on_ray(const struct gamma_ctx *c, const double x[3], const double s[3], double t) {
+  double p[3] = {x[0] + t * s[0], x[1] + t * s[1], x[2] + t * s[2]};
+  return geom_phi(c->walls, p, NULL, NULL);
+}
+
+/* The crossing of φ = 0 in (a, b), where a and b lie on different sides
+ * (inside means φ > 0), by the Illinois variant of regula falsi: exact in one
+ * step for planar walls, superlinear for curved ones. */
+static double refine_crossing(const struct gamma_ctx *c, const double x[3], const double s[3], double a, double va,
+                              double b, double vb) {
+  int side = 0;
+  double t = 0.5 * (a + b);
+  for (int it = 0; it < 60 && b - a > c->tol_t; it++) {
+    t = (a * vb - b * va) / (vb - va);
+    if (!(t > a && t < b)) t = 0.5 * (a + b);
+    double v = phi_on_ray(c, x, s, t);
+    if (v == 0.0 || fabs(v) < c->tol_t) return t;
+    if ((v > 0.0) == (vb > 0.0)) {
+      b = t;
+      vb = v;
+      if (side == -1) va *= 0.5;
+      side = -1;
+    } else {
+      a = t;
+      va = v;
+      if (side == 1) vb *= 0.5;
+      side = 1;
+    }
+  }
+  return t;
+}
+
+/* Integrals over the inside parts of the ray x + t s, 0 < t <= 2h.
+ * Steps are |φ| (φ is 1-Lipschitz, so no crossing is skipped) but at least
+ * step_min, the resolution for slivers thinner than that. */
+static void ray_integrals(const struct gamma_ctx *c, const double x[3], const double s[3], double phi0,
+                          struct ray_sum *r) {
+  double T = c->k->support, t = 0.0, v = phi0, t_in = 0.0;
+  int inside = phi0 > 0.0;
+  while (t < T) {
+    double t1 = t + fmax(fabs(v), c->step_min);
+    if (t1 > T) t1 = T;
+    double v1 = phi_on_ray(c, x, s, t1);
+    if ((v1 > 0.0) != inside) {
+      double tc = refine_crossing(c, x, s, t, v, t1, v1);
+      if (inside) add_segment(c, t_in, tc, r);
+      else t_in = tc;
+      inside = !inside;
+    }
+    t = t1;
+    v = v1;
+  }
+  if (inside) add_segment(c, t_in, T, r);
+}
+
+/* The same for the half space whose plane is at signed distance d from x
+ * with unit normal n; cn = s·n. */
+static void plane_integrals(const struct gamma_ctx *c, double d, double cn, struct ray_sum *r) {
+  double T = c->k->support;
+  if (d >= 0.0) add_segment(c, 0.0, cn >= 0.0 ? T : fmin(-d / cn, T), r);
+  else if (cn > 0.0) add_segment(c, fmin(-d / cn, T), T, r);
+}
+
+/* γ and ∇γ at x (φ, ∇φ given) by rays, the flat part's angular error cancelled. */
+static double gamma_integrate(const struct gamma_ctx *c, const double x[3], double phi, const double n[3],
+                              double grad[3]) {
+  double sum = 0.0, g[3] = {0.0, 0.0, 0.0};
+  for (int j = 0; j < c->n_dir; j++) {
+    const double *s = c->dir + 3 * j;
+    struct ray_sum dom = {0.0, 0.0}, pl = {0.0, 0.0};
+    ray_integrals(c, x, s, phi, &dom);
+    plane_integrals(c, phi, vec3_dot(s, n), &pl);
+    sum += dom.m - pl.m;
+    for (int i = 0; i < 3; i++) g[i] -= s[i] * (dom.k - pl.k);
+  }
+  double a = kernel_halfspace_deriv(c->k, phi);
+  for (int i = 0; i < 3; i++) grad[i] = a * n[i] + g[i] / c->n_dir;
+  return kernel_halfspace(c->k, phi) + sum / c->n_dir;
+}
+
+/* Spherical Fibonacci points: equal-area, nearly uniform, deterministic. */
+static double *fibonacci_directions(int n) {
+  double *d = core_alloc((size_t)n * 3 * sizeof *d);
+  const double golden = 3.14159265358979323846 * (3.0 - sqrt(5.0));
+  for (int j = 0; j < n; j++) {
+    double z = 1.0 - (2.0 * j + 1.0) / n, r = sqrt(fmax(0.0, 1.0 - z * z));
+    d[3 * j] = r * cos(golden * j);
+    d[3 * j + 1] = r * sin(golden * j);
+    d[3 * j + 2] = z;
+  }
+  return d;
+}
+
+/* ---------------------------------------------------------------- build */
+
+/* ψ and ∇ψ at one node; returns 1 if the kernel had to be integrated. */
+static int node_psi(const struct gamma_ctx *c, const double x[3], double clamp, double *psi, double gpsi[3]) {
+  double n[3], T = c->k->support;
+  double phi = geom_phi(c->walls, x, n, NULL);
+  memcpy(gpsi, n, sizeof n);
+  if (fabs(phi) < T && geom_ball_class(c->walls, x, T, NULL, NULL) == GEOM_BALL_COMPLEX) {
+    double gg[3], gamma = gamma_integrate(c, x, phi, n, gg);
+    double p = gamma_invert(c->k, gamma), a = kernel_halfspace_deriv(c->k, p);
+    /* where G' is tiny ψ is ill-conditioned, but G(ψ) does not care: keep ∇φ */
+    if (a > 1e-3 * c->a0)
+      for (int i = 0; i < 3; i++) gpsi[i] = gg[i] / a;
+    /* γ of exactly 0 or 1 says only "beyond 2h": keep φ's side of it */
+    *psi = p >= T ? fmax(phi, T) : (p <= -T ? fmin(phi, -T) : p);
+    return 1;
+  }
+  /* one flat wall or none within 2h: ψ = φ; clamped far away so that an
+   * empty geometry's infinite φ cannot reach the interpolation */
+  *psi = fmax(-clamp, fmin(clamp, phi));
+  if (fabs(phi) > clamp) gpsi[0] = gpsi[1] = gpsi[2] = 0.0;
+  return 0;
+}
+
+static int grid_shape(const double lo[3], const double hi[3], double pad, double dx, double glo[3], int n[3],
+                      struct core_err *err) {
+  double total = 1.0;
+  for (int i = 0; i < 3; i++) {
+    if (!(hi[i] >= lo[i]) || !isfinite(lo[i]) || !isfinite(hi[i]))
+      return core_fail(err, CORE_ERR_INPUT, "gamma grid: bad box [%g, %g] on axis %d", lo[i], hi[i], i);
+    /* Half a cell off: axis-aligned walls at lo/hi then fall midway between
+     * nodes, not on them; nodes on an edge line are where the angular
+     * quadrature is worst (the integrand jumps there). */
+    double cells = ceil((hi[i] - lo[i] + 2.0 * pad) / dx - 1e-9) + 1.0;
+    if (!(cells <= 1e6))
+      return core_fail(err, CORE_ERR_MEMORY, "gamma grid: %g cells along axis %d (dx = %g m)", cells, i, dx);
+    glo[i] = lo[i] - pad - 0.5 * dx;
+    n[i] = (int)cells + 1;
+    total *= n[i];
+  }
+  if (total > 1e9)
+    return core_fail(err, CORE_ERR_MEMORY, "gamma grid: %.3g nodes is too many (dx = %g m)", total, dx);
+  return CORE_OK;
+}
+
+static void fill_grid(struct geom_gamma *gg, const struct gamma_ctx *c) {
+  struct geom_grid *gr = &gg->residual;
+  int n0 = gr->n[0], n1 = gr->n[1], rows = gr->n[1] * gr->n[2];
+  double clamp = c->k->support + 2.0 * sqrt(3.0) * gr->dx;
+  size_t count = 0;
+#pragma omp parallel for schedule(dynamic) reduction(+ : count)
+  for (int r = 0; r < rows; r++) {
+    int j = r % n1, kk = r / n1;
+    for (int i = 0; i < n0; i++) {
+      size_t id = (size_t)r * n0 + i;
+      double x[3] = {gr->lo[0] + i * gr->dx, gr->lo[1] + j * gr->dx, gr->lo[2] + kk * gr->dx}, g[3];
+      count += (size_t)node_psi(c, x, clamp, &gr->v[id], g);
+      for (int a = 0; a < 3; a++) gg->residual_grad[a].v[id] = g[a];
+    }
+  }
+  gg->n_residual_nodes = count;
+}
+
+int geom_gamma_build(struct geom_gamma *gg, const struct geom *walls, const struct kernel *k, double grid_dx,
+                     const double lo[3], const double hi[3], struct core_err *err) {
+  double t0 = core_time();
+  memset(gg, 0, sizeof *gg);
+  gg->kern = *k;
+  build_table(gg);
+  if (grid_dx > 0.0) {
+    double glo[3];
+    int n[3];
+    int rc = grid_shape(lo, hi, k->support, grid_dx, glo, n, err);
+    if (rc != CORE_OK) {
+      geom_gamma_free(gg);
+      return rc;
+    }
+    geom_grid_alloc(&gg->residual, glo, grid_dx, n);
+    for (int a = 0; a < 3; a++) geom_grid_alloc(&gg->residual_grad[a], glo, grid_dx, n);
+    gg->has_residual = 1;
+    struct gamma_ctx c = {walls, k, fibonacci_directions(GAMMA_N_DIR), GAMMA_N_DIR, 0.125 * k->h, 1e-10 * k->h,
+                          kernel_halfspace_deriv(k, 0.0), 0.0, NULL, NULL, NULL, NULL};
+    radial_tables(&c);
+    fill_grid(gg, &c);
+    free((void *)c.dir);
+    free(c.m);
+  }
+  gg->build_seconds = core_time() - t0;
+  return CORE_OK;
+}
+
+void geom_gamma_free(struct geom_gamma *gg) {
+  free(gg->table);
+  free(gg->table_deriv);
+  if (gg->has_residual) {
+    geom_grid_free(&gg->residual);
+    for (int a = 0; a < 3; a++) geom_grid_free(&gg->residual_grad[a]);
+  }
+  gg->table = gg->table_deriv = NULL;
+  gg->has_residual = 0;
+}
+
+/* --------------------------------------------------------------- sample */
+
+/* Cell of x and the fractions in it; 0 if x is outside the grid. */
+static int grid_cell(const struct geom_grid *gr, const double x[3], size_t *base, double f[3]) {
+  size_t stride = 1, b = 0;
+  for (int a = 0; a < 3; a++) {
+    double s = (x[a] - gr->lo[a]) / gr->dx;
+    if (!(s >= 0.0 && s <= gr->n[a] - 1)) return 0;
+    int i = (int)s;
+    if (i > gr->n[a] - 2) i = gr->n[a] - 2;
+    f[a] = s - i;
+    b += (size_t)i * stride;
+    stride *= (size_t)gr->n[a];
+  }
+  *base = b;
+  return 1;
+}
+
+/* 1-D cubic Hermite minus linear interpolation on [0, 1] (α = slope·dx − Δ
+ * at either end), and its derivative in u. */
+static double hermite_corr(double u, double alpha, double beta, double *du) {
+  double w = 1.0 - u;
+  *du = w * (1.0 - 3.0 * u) * alpha - u * (2.0 - 3.0 * u) * beta;
+  return u * w * (w * alpha - u * beta);
+}
+
+/* ψ and ∇ψ: trilinear plus, along each axis, the cubic Hermite correction
+ * of the cell's four edges in that direction, blended bilinearly across the
+ * other two. Exact for all cubic polynomials; continuous across cells. */
+static double psi_eval(const struct geom_gamma *gg, size_t base, const double f[3], double grad[3]) {
+  const struct geom_grid *gr = &gg->residual;
+  size_t st[3] = {1, (size_t)gr->n[0], (size_t)gr->n[0] * gr->n[1]};
+  double v[8], g[8][3], dt[3] = {0.0, 0.0, 0.0}, val = 0.0;
+  for (int c = 0; c < 8; c++) {
+    size_t id = base + (c & 1) * st[0] + ((c >> 1) & 1) * st[1] + ((c >> 2) & 1) * st[2];
+    v[c] = gr->v[id];
+    for (int a = 0; a < 3; a++) g[c][a] = gg->residual_grad[a].v[id] * gr->dx;
+    double w[3];
+    for (int a = 0; a < 3; a++) w[a] = (c >> a) & 1 ? f[a] : 1.0 - f[a];
+    double sg[3];
+    for (int a = 0; a < 3; a++) sg[a] = (c >> a) & 1 ? 1.0 : -1.0;
+    val += w[0] * w[1] * w[2] * v[c];
+    dt[0] += sg[0] * w[1] * w[2] * v[c];
+    dt[1] += w[0] * sg[1] * w[2] * v[c];
+    dt[2] += w[0] * w[1] * sg[2] * v[c];
+  }
+  for (int a = 0; a < 3; a++) {
+    int b = (a + 1) % 3, e = (a + 2) % 3;
+    for (int edge = 0; edge < 4; edge++) {
+      int bb = edge & 1, be = edge >> 1;
+      int c0 = (bb << b) | (be << e), c1 = c0 | (1 << a);
+      double delta = v[c1] - v[c0], dc;
+      double corr = hermite_corr(f[a], g[c0][a] - delta, g[c1][a] - delta, &dc);
+      double wb = bb ? f[b] : 1.0 - f[b], we = be ? f[e] : 1.0 - f[e];
+      val += wb * we * corr;
+      dt[a] += wb * we * dc;
+      dt[b] += (bb ? 1.0 : -1.0) * we * corr;
+      dt[e] += wb * (be ? 1.0 : -1.0) * corr;
+    }
+  }
+  for (int a = 0; a < 3; a++) grad[a] = dt[a] / gr->dx;
+  return val;
+}
+
+void geom_gamma_sample(const struct geom_gamma *gg, const struct geom *walls, const double x[3],
+                       struct geom_wall_sample *out) {
+  out->phi = geom_phi(walls, x, out->n, &out->wall);
+  double margin = gg->has_residual ? 1.7320508075688772 * gg->residual.dx : 0.0;
+  if (out->phi >= gg->kern.support + margin) { /* the bulk: no wall within reach */
+    out->gamma = 1.0;
+    out->grad_gamma[0] = out->grad_gamma[1] = out->grad_gamma[2] = 0.0;
+    return;
+  }
+  double psi = out->phi, gpsi[3] = {out->n[0], out->n[1], out->n[2]}, f[3], dg;
+  size_t base;
+  if (gg->has_residual && grid_cell(&gg->residual, x, &base, f)) psi = psi_eval(gg, base, f, gpsi);
+  out->gamma = gamma_flat(gg, psi, &dg);
+  for (int i = 0; i < 3; i++) out->grad_gamma[i] = dg * gpsi[i];
+}
+
+size_t geom_gamma_bytes(const struct geom_gamma *gg) {
+  size_t b = sizeof *gg + 2 * (size_t)gg->n_table * sizeof(double);
+  if (gg->has_residual)
+    b += 4 * (size_t)gg->residual.n[0] * (size_t)gg->residual.n[1] * (size_t)gg->residual.n[2] * sizeof(double);
+  return b;
+}

@@ -1,0 +1,119 @@
+/* The program as users meet it: exit statuses, messages, files written or not,
+ * and bit-identical results for any thread count. */
+#define _POSIX_C_SOURCE 200809L
+#include <criterion/criterion.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#define SRC DEMSPH_SOURCE_DIR
+
+/* Runs a shell command; returns its exit status and the first bytes of its
+ * combined output in out. */
+static int run_cmd(const char *cmd, char *out, size_t len) {
+  char full[8192];
+  snprintf(full, sizeof full, "%s 2>&1", cmd);
+  FILE *f = popen(full, "r");
+  cr_assert_not_null(f);
+  size_t n = fread(out, 1, len - 1, f);
+  out[n] = '\0';
+  int st = pclose(f);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static void tmpdir(char *buf, size_t len) {
+  snprintf(buf, len, "/tmp/demsph-cli-XXXXXX");
+  cr_assert_not_null(mkdtemp(buf));
+}
+
+static int exists(const char *path) {
+  struct stat st;
+  return stat(path, &st) == 0;
+}
+
+Test(cli, version_and_help) {
+  char out[4096];
+  cr_assert_eq(run_cmd(DEMSPH_BINARY " --version", out, sizeof out), 0);
+  cr_assert(strstr(out, "demsph 0.") != NULL, "%s", out);
+  cr_assert_eq(run_cmd(DEMSPH_BINARY " --help", out, sizeof out), 0);
+  cr_assert(strstr(out, "demsph run CASE.yaml") != NULL, "%s", out);
+  cr_assert_eq(run_cmd(DEMSPH_BINARY " frobnicate x.yaml", out, sizeof out), 1);
+}
+
+/* Bad input: exit status 2, the file:line:col message, and nothing written. */
+Test(cli, bad_case_exits_2_and_writes_nothing) {
+  char dir[64], out[4096], cmd[512], sub[128];
+  tmpdir(dir, sizeof dir);
+  snprintf(sub, sizeof sub, "%s/out", dir);
+  snprintf(cmd, sizeof cmd, "cd %s/tests/data/bad && " DEMSPH_BINARY " run negative_density.yaml -o %s", SRC, sub);
+  cr_assert_eq(run_cmd(cmd, out, sizeof out), 2, "%s", out);
+  cr_assert(strncmp(out, "negative_density.yaml:", 22) == 0, "message must start with file:line:col, got: %s", out);
+  cr_assert(strstr(out, "fluid.density: must be > 0") != NULL, "%s", out);
+  cr_assert(!exists(sub), "a rejected case must not create its output directory");
+  rmdir(dir);
+}
+
+Test(cli, bad_set_value_exits_2) {
+  char out[4096];
+  int rc = run_cmd(DEMSPH_BINARY " check " SRC "/cases/hydrostatic.yaml --set fluid.dx=-1", out, sizeof out);
+  cr_assert_eq(rc, 2, "%s", out);
+  cr_assert(strstr(out, "--set fluid.dx=-1: must be > 0, got -1") != NULL, "%s", out);
+}
+
+Test(cli, check_prints_the_run) {
+  char out[8192];
+  int rc = run_cmd(DEMSPH_BINARY " check " SRC "/cases/hydrostatic.yaml", out, sizeof out);
+  cr_assert_eq(rc, 0, "%s", out);
+  cr_assert(strstr(out, "8000 particles") != NULL, "%s", out);
+  cr_assert(strstr(out, "c0 = 14.0") != NULL, "%s", out);
+  cr_assert(strstr(out, "set by cfl") != NULL, "%s", out);
+  cr_assert(strstr(out, "memory") != NULL, "%s", out);
+}
+
+static char *slurp(const char *path, size_t *len) {
+  FILE *f = fopen(path, "rb");
+  cr_assert_not_null(f, "cannot open %s", path);
+  fseek(f, 0, SEEK_END);
+  long n = ftell(f);
+  fseek(f, 0, SEEK_SET);
+  char *buf = malloc((size_t)n + 1);
+  cr_assert_eq(fread(buf, 1, (size_t)n, f), (size_t)n);
+  fclose(f);
+  *len = (size_t)n;
+  return buf;
+}
+
+static void assert_same_file(const char *a, const char *b) {
+  size_t la, lb;
+  char *x = slurp(a, &la), *y = slurp(b, &lb);
+  cr_assert_eq(la, lb, "%s and %s differ in size", a, b);
+  cr_assert_eq(memcmp(x, y, la), 0, "%s and %s differ", a, b);
+  free(x);
+  free(y);
+}
+
+/* architecture.md: deterministic — each particle gathers its own sums in a
+ * fixed order, so 1 and 2 threads must give the same bytes. */
+Test(cli, one_and_two_threads_give_identical_output, .timeout = 600) {
+  char dir[64], out[4096], cmd[1024];
+  tmpdir(dir, sizeof dir);
+  for (int t = 1; t <= 2; t++) {
+    snprintf(cmd, sizeof cmd,
+             DEMSPH_BINARY " run " SRC "/cases/dambreak-water.yaml -o %s/t%d --threads %d --set fluid.dx=0.006 "
+                           "--set time.end=0.02 --set output.interval=0.01",
+             dir, t, t);
+    cr_assert_eq(run_cmd(cmd, out, sizeof out), 0, "%s", out);
+  }
+  const char *files[] = {"diagnostics.csv", "fluid_000002.vtp", "probes.csv", "fluid.pvd", "used_case.yaml"};
+  for (size_t k = 0; k < sizeof files / sizeof files[0]; k++) {
+    char a[256], b[256];
+    snprintf(a, sizeof a, "%s/t1/%s", dir, files[k]);
+    snprintf(b, sizeof b, "%s/t2/%s", dir, files[k]);
+    assert_same_file(a, b);
+  }
+  snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+  cr_assert_eq(system(cmd), 0);
+}

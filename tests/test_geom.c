@@ -1,0 +1,694 @@
+/* Unit tests of the walls: signed distances, placement, CSG, bounds, the
+ * sampled grid, the wall kernel fraction γ and the surface extraction
+ * (src/geom.c, src/geom_gamma.c, src/geom_surface.c). */
+#include <criterion/criterion.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "geom.h"
+
+#define TEST_PI 3.14159265358979323846 /* M_PI is not ISO C */
+
+/* ----------------------------------------------------------- helpers */
+
+static int add_prim(struct geom *g, enum geom_kind kind, const double a[3], const double b[3], double r) {
+  struct geom_node n = geom_node_make(kind);
+  if (a) memcpy(n.a, a, sizeof n.a);
+  if (b) memcpy(n.b, b, sizeof n.b);
+  n.r = r;
+  return geom_add_node(g, &n);
+}
+
+static void one_object(struct geom *g, enum geom_kind kind, const double a[3], const double b[3], double r) {
+  geom_init(g);
+  geom_add_object(g, add_prim(g, kind, a, b, r), "obj");
+}
+
+static double phi_at(const struct geom *g, double x, double y, double z) {
+  double p[3] = {x, y, z};
+  return geom_phi(g, p, NULL, NULL);
+}
+
+/* A deterministic uniform number in [lo, hi) (no global state). */
+static double urand(unsigned *state, double lo, double hi) {
+  *state = *state * 1664525u + 1013904223u;
+  return lo + (hi - lo) * ((*state >> 8) / 16777216.0);
+}
+
+/* |∇φ| = 1 and ∇φ against central differences at random points. */
+static void check_gradient(const struct geom *g, const double lo[3], const double hi[3], const char *what) {
+  unsigned st = 12345u;
+  for (int t = 0; t < 2000; t++) {
+    double x[3], gr[3];
+    for (int i = 0; i < 3; i++) x[i] = urand(&st, lo[i], hi[i]);
+    geom_phi(g, x, gr, NULL);
+    cr_expect(fabs(vec3_norm(gr) - 1.0) < 1e-12, "%s: |grad| = %.15f", what, vec3_norm(gr));
+    double e = 1e-7, fd[3];
+    for (int i = 0; i < 3; i++) {
+      double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]};
+      xp[i] += e;
+      xm[i] -= e;
+      fd[i] = (geom_phi(g, xp, NULL, NULL) - geom_phi(g, xm, NULL, NULL)) / (2 * e);
+    }
+    /* a kink within e of x is possible but rare: count only gross mismatches */
+    double d[3];
+    vec3_sub(fd, gr, d);
+    if (vec3_norm(d) > 1e-5) {
+      double x2[3] = {x[0] + 3e-7, x[1] - 2e-7, x[2] + 1e-7}, g2[3];
+      geom_phi(g, x2, g2, NULL);
+      vec3_sub(g2, gr, d);
+      cr_expect(vec3_norm(d) > 1e-3, "%s: gradient differs from FD at (%g %g %g)", what, x[0], x[1], x[2]);
+    }
+  }
+}
+
+/* -------------------------------------------------------- primitives */
+
+Test(geom, box_phi) {
+  struct geom g;
+  double a[3] = {0, 0, 0}, b[3] = {2, 4, 6};
+  one_object(&g, GEOM_BOX, a, b, 0);
+  cr_expect(fabs(phi_at(&g, 1, 2, 3) - 1.0) < 1e-15);     /* centre: nearest face x */
+  cr_expect(fabs(phi_at(&g, 0.5, 2, 3) - 0.5) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 1, 3.8, 3) - 0.2) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 0, 2, 3)) < 1e-15);           /* on the surface */
+  cr_expect(fabs(phi_at(&g, -1, 2, 3) + 1.0) < 1e-15);    /* outside a face */
+  cr_expect(fabs(phi_at(&g, -3, -4, 3) + 5.0) < 1e-15);   /* outside an edge */
+  cr_expect(fabs(phi_at(&g, 3, 5, 8) + sqrt(1 + 1 + 4)) < 1e-15); /* outside a corner */
+  double x[3] = {1.5, 2, 3}, gr[3];
+  geom_phi(&g, x, gr, NULL);
+  cr_expect(gr[0] == -1.0 && gr[1] == 0.0 && gr[2] == 0.0);
+  double lo[3] = {-2, -2, -2}, hi[3] = {4, 6, 8};
+  check_gradient(&g, lo, hi, "box");
+  geom_free(&g);
+}
+
+Test(geom, sphere_phi) {
+  struct geom g;
+  double c[3] = {1, 2, 3};
+  one_object(&g, GEOM_SPHERE, c, NULL, 2.0);
+  cr_expect(fabs(phi_at(&g, 1, 2, 3) - 2.0) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 1, 2, 5)) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 1 + 3, 2 + 4, 3) + 3.0) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 1 + 0.6, 2 + 0.8, 3) - 1.0) < 1e-15); /* off-axis */
+  double lo[3] = {-3, -2, -1}, hi[3] = {5, 6, 7};
+  check_gradient(&g, lo, hi, "sphere");
+  geom_free(&g);
+}
+
+Test(geom, cylinder_phi) {
+  struct geom g;
+  double a[3] = {0, 0, 0}, b[3] = {0, 0, 4};
+  one_object(&g, GEOM_CYLINDER, a, b, 1.0);
+  cr_expect(fabs(phi_at(&g, 0, 0, 2) - 1.0) < 1e-15);     /* axis, middle: the mantle */
+  cr_expect(fabs(phi_at(&g, 0, 0, 0.25) - 0.25) < 1e-15); /* near a cap */
+  cr_expect(fabs(phi_at(&g, 0.6, 0.0, 2) - 0.4) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 0.3, 0.4, 4)) < 1e-15);       /* on the cap */
+  cr_expect(fabs(phi_at(&g, 3, 0, 2) + 2.0) < 1e-15);     /* outside the mantle */
+  cr_expect(fabs(phi_at(&g, 0.5, 0, 6) + 2.0) < 1e-15);   /* beyond a cap */
+  cr_expect(fabs(phi_at(&g, 0, 4, 8) + 5.0) < 1e-15);     /* beyond the rim: |(3, 4)| */
+  geom_free(&g);
+}
+
+Test(geom, cylinder_rim_and_gradient) {
+  struct geom g;
+  double a[3] = {1, 1, 1}, b[3] = {2, 3, 3}; /* oblique axis, length 3 */
+  one_object(&g, GEOM_CYLINDER, a, b, 0.5);
+  /* beyond the rim: 4 past the cap along the axis, 3 past the mantle radially */
+  double u[3] = {1.0 / 3, 2.0 / 3, 2.0 / 3}, v[3] = {2.0 / 3, 1.0 / 3, -2.0 / 3};
+  double x[3];
+  for (int i = 0; i < 3; i++) x[i] = b[i] + 4.0 * u[i] + 3.5 * v[i];
+  cr_expect(fabs(geom_phi(&g, x, NULL, NULL) + 5.0) < 1e-12);
+  double lo[3] = {0, 0, 0}, hi[3] = {3, 4, 4};
+  check_gradient(&g, lo, hi, "cylinder");
+  geom_free(&g);
+}
+
+Test(geom, capsule_and_plane_phi) {
+  struct geom g;
+  double a[3] = {0, 0, 0}, b[3] = {0, 0, 4};
+  one_object(&g, GEOM_CAPSULE, a, b, 1.0);
+  cr_expect(fabs(phi_at(&g, 0, 0, 2) - 1.0) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 0, 0, 4.5) - 0.5) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 0, 0, -2) + 1.0) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 3, 4, 2) + 4.0) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 0, 3, 8) + 4.0) < 1e-15); /* beyond the end: |(3,4)| - 1 */
+  double lo[3] = {-2, -2, -2}, hi[3] = {2, 2, 6};
+  check_gradient(&g, lo, hi, "capsule");
+  geom_free(&g);
+  double p[3] = {0, 0, 1}, n[3] = {0, 0, 2}; /* a normal not of unit length */
+  one_object(&g, GEOM_PLANE, p, n, 0);
+  cr_expect(fabs(phi_at(&g, 5, -3, 3) - 2.0) < 1e-15);
+  cr_expect(fabs(phi_at(&g, 5, -3, 0) + 1.0) < 1e-15);
+  geom_free(&g);
+}
+
+Test(geom, outside_flag) {
+  struct geom g;
+  geom_init(&g);
+  struct geom_node n = geom_node_make(GEOM_SPHERE);
+  n.r = 1.0;
+  n.outside = 1;
+  geom_add_object(&g, geom_add_node(&g, &n), "hole");
+  cr_expect(fabs(phi_at(&g, 3, 0, 0) - 2.0) < 1e-15);
+  double x[3] = {0, 2, 0}, gr[3];
+  geom_phi(&g, x, gr, NULL);
+  cr_expect(fabs(gr[1] - 1.0) < 1e-15);
+  geom_free(&g);
+}
+
+Test(geom, placement) {
+  /* box [0,2]x[0,1]x[0,1] rotated 90° about z (x -> y), then moved by (10, 0, 0):
+   * it occupies x in [9, 10], y in [0, 2], z in [0, 1] */
+  struct geom g;
+  geom_init(&g);
+  struct geom_node n = geom_node_make(GEOM_BOX);
+  double b[3] = {2, 1, 1}, axis[3] = {0, 0, 3}, t[3] = {10, 0, 0};
+  memcpy(n.b, b, sizeof b);
+  geom_node_rotate(&n, axis, 0.5 * TEST_PI);
+  geom_node_translate(&n, t);
+  geom_add_object(&g, geom_add_node(&g, &n), "box");
+  cr_expect(fabs(phi_at(&g, 9.5, 1.0, 0.5) - 0.5) < 1e-12);
+  cr_expect(fabs(phi_at(&g, 9.9, 1.0, 0.5) - 0.1) < 1e-12);
+  cr_expect(fabs(phi_at(&g, 9.5, 1.8, 0.5) - 0.2) < 1e-12);
+  cr_expect(fabs(phi_at(&g, 11.0, 1.0, 0.5) + 1.0) < 1e-12);
+  double x[3] = {9.5, 1.9, 0.5}, gr[3];
+  geom_phi(&g, x, gr, NULL);
+  cr_expect(fabs(gr[1] + 1.0) < 1e-12, "grad %g %g %g", gr[0], gr[1], gr[2]);
+  double lo[3], hi[3];
+  cr_assert(geom_bounds(&g, lo, hi) == 0);
+  cr_expect(fabs(lo[0] - 9) < 1e-12 && fabs(hi[0] - 10) < 1e-12 && fabs(lo[1]) < 1e-12 && fabs(hi[1] - 2) < 1e-12);
+  /* a rotation about the world origin moves the translation too */
+  struct geom_node m = geom_node_make(GEOM_SPHERE);
+  double t2[3] = {1, 0, 0};
+  m.r = 0.5;
+  geom_node_translate(&m, t2);
+  geom_node_rotate(&m, axis, 0.5 * TEST_PI);
+  cr_expect(fabs(m.trans[0]) < 1e-15 && fabs(m.trans[1] - 1.0) < 1e-15);
+  double lo2[3] = {8, -1, -1}, hi2[3] = {11, 3, 2};
+  check_gradient(&g, lo2, hi2, "rotated box");
+  geom_free(&g);
+}
+
+/* -------------------------------------------------------------- CSG */
+
+Test(geom, csg) {
+  struct geom g;
+  geom_init(&g);
+  double c1[3] = {0, 0, 0}, c2[3] = {1.5, 0, 0};
+  int s1 = add_prim(&g, GEOM_SPHERE, c1, NULL, 1.0), s2 = add_prim(&g, GEOM_SPHERE, c2, NULL, 1.0);
+  struct geom_node u = geom_node_make(GEOM_UNION), in = geom_node_make(GEOM_INTERSECTION),
+                   df = geom_node_make(GEOM_DIFFERENCE);
+  int iu = geom_add_node(&g, &u), ii = geom_add_node(&g, &in), id = geom_add_node(&g, &df);
+  int ch[2] = {s1, s2};
+  geom_set_children(&g, iu, ch, 2);
+  geom_set_children(&g, ii, ch, 2);
+  geom_set_children(&g, id, ch, 2);
+  int ou = geom_add_object(&g, iu, "union"), oi = geom_add_object(&g, ii, "inter"),
+      od = geom_add_object(&g, id, "diff");
+  double p[3] = {-0.5, 0, 0}, q[3] = {2.0, 0, 0}, m[3] = {0.75, 0, 0};
+  cr_expect(fabs(geom_phi_object(&g, ou, p, NULL) - 0.5) < 1e-15);
+  cr_expect(fabs(geom_phi_object(&g, ou, q, NULL) - 0.5) < 1e-15);
+  cr_expect(fabs(geom_phi_object(&g, oi, m, NULL) - 0.25) < 1e-15);
+  cr_expect(fabs(geom_phi_object(&g, oi, p, NULL) + 1.0) < 1e-15); /* outside sphere 2 */
+  cr_expect(fabs(geom_phi_object(&g, od, p, NULL) - 0.5) < 1e-15);
+  cr_expect(fabs(geom_phi_object(&g, od, m, NULL) + 0.25) < 1e-15); /* inside the subtracted one */
+  double gr[3];
+  geom_phi_object(&g, od, m, gr);
+  cr_expect(fabs(gr[0] + 1.0) < 1e-15, "difference gradient %g", gr[0]); /* away from sphere 2's centre */
+  /* the set of all three: min, and which object attains it */
+  int which;
+  geom_phi(&g, p, gr, &which);
+  cr_expect(which == oi);
+  struct geom cp;
+  geom_copy(&cp, &g);
+  geom_free(&g);
+  cr_expect(fabs(geom_phi_object(&cp, od, p, NULL) - 0.5) < 1e-15);
+  cr_expect_str_eq(cp.name[ou], "union");
+  geom_free(&cp);
+}
+
+Test(geom, empty_set) {
+  struct geom g;
+  geom_init(&g);
+  int w;
+  double x[3] = {0, 0, 0}, lo[3], hi[3];
+  cr_expect(geom_phi(&g, x, NULL, &w) == HUGE_VAL && w == -1);
+  cr_expect(geom_bounds(&g, lo, hi) == -1);
+  geom_free(&g);
+}
+
+/* ------------------------------------------------------------ bounds */
+
+Test(geom, bounds) {
+  struct geom g;
+  double lo[3], hi[3];
+  double a[3] = {0, 0, 0}, b[3] = {0, 0, 4};
+  one_object(&g, GEOM_CYLINDER, a, b, 1.0);
+  cr_assert(geom_bounds_object(&g, 0, lo, hi) == 0);
+  cr_expect(fabs(lo[0] + 1) < 1e-15 && fabs(hi[1] - 1) < 1e-15 && fabs(lo[2]) < 1e-15 && fabs(hi[2] - 4) < 1e-15);
+  geom_free(&g);
+  one_object(&g, GEOM_CAPSULE, a, b, 1.0);
+  geom_bounds(&g, lo, hi);
+  cr_expect(fabs(lo[2] + 1) < 1e-15 && fabs(hi[2] - 5) < 1e-15);
+  geom_free(&g);
+  one_object(&g, GEOM_PLANE, a, b, 0);
+  cr_expect(geom_bounds(&g, lo, hi) == -1);
+  geom_free(&g);
+  /* a unit cube rotated 45° about z: its box widens to ±√2/2 */
+  geom_init(&g);
+  struct geom_node n = geom_node_make(GEOM_BOX);
+  double bl[3] = {-0.5, -0.5, -0.5}, bh[3] = {0.5, 0.5, 0.5}, ax[3] = {0, 0, 1};
+  memcpy(n.a, bl, sizeof bl);
+  memcpy(n.b, bh, sizeof bh);
+  geom_node_rotate(&n, ax, 0.25 * TEST_PI);
+  int ib = geom_add_node(&g, &n);
+  n.outside = 1;
+  int io = geom_add_node(&g, &n);
+  double c2[3] = {3, 0, 0};
+  int is = add_prim(&g, GEOM_SPHERE, c2, NULL, 1.0);
+  struct geom_node u = geom_node_make(GEOM_UNION), in = geom_node_make(GEOM_INTERSECTION),
+                   df = geom_node_make(GEOM_DIFFERENCE);
+  int iu = geom_add_node(&g, &u), ii = geom_add_node(&g, &in), id = geom_add_node(&g, &df);
+  int c_bs[2] = {ib, is}, c_os[2] = {io, is}, c_sb[2] = {is, ib}, c_ob[2] = {io, ib};
+  geom_set_children(&g, iu, c_bs, 2);
+  geom_set_children(&g, ii, c_os, 2);
+  geom_set_children(&g, id, c_sb, 2);
+  int ob = geom_add_object(&g, ib, "box"), oo = geom_add_object(&g, io, "out");
+  int ou = geom_add_object(&g, iu, "u"), oi = geom_add_object(&g, ii, "i"), od = geom_add_object(&g, id, "d");
+  cr_assert(geom_bounds_object(&g, ob, lo, hi) == 0);
+  cr_expect(fabs(hi[0] - sqrt(0.5)) < 1e-12 && fabs(lo[1] + sqrt(0.5)) < 1e-12 && fabs(hi[2] - 0.5) < 1e-12);
+  cr_expect(geom_bounds_object(&g, oo, lo, hi) == -1);
+  cr_assert(geom_bounds_object(&g, ou, lo, hi) == 0);
+  cr_expect(fabs(lo[0] + sqrt(0.5)) < 1e-12 && fabs(hi[0] - 4) < 1e-12);
+  cr_assert(geom_bounds_object(&g, oi, lo, hi) == 0); /* bounded by the sphere */
+  cr_expect(fabs(lo[0] - 2) < 1e-12 && fabs(hi[0] - 4) < 1e-12);
+  cr_assert(geom_bounds_object(&g, od, lo, hi) == 0); /* the first child's */
+  cr_expect(fabs(lo[0] - 2) < 1e-12);
+  int ounb = geom_add_node(&g, &u);
+  geom_set_children(&g, ounb, c_ob, 2);
+  cr_expect(geom_bounds_object(&g, geom_add_object(&g, ounb, "uo"), lo, hi) == -1);
+  geom_free(&g);
+}
+
+/* -------------------------------------------------------------- grid */
+
+Test(geom, grid_trilinear_linear_field) {
+  struct geom_grid gr;
+  double lo[3] = {-1, 0.5, 2}, dx = 0.25;
+  int n[3] = {9, 7, 5};
+  geom_grid_alloc(&gr, lo, dx, n);
+  const double c[4] = {0.3, -1.2, 2.5, 0.7}; /* f = c0 x + c1 y + c2 z + c3 */
+  for (int k = 0; k < n[2]; k++)
+    for (int j = 0; j < n[1]; j++)
+      for (int i = 0; i < n[0]; i++)
+        gr.v[i + n[0] * (j + n[1] * k)] = c[0] * (lo[0] + i * dx) + c[1] * (lo[1] + j * dx) + c[2] * (lo[2] + k * dx) + c[3];
+  unsigned st = 7u;
+  for (int t = 0; t < 500; t++) {
+    double x[3] = {urand(&st, -1, 1), urand(&st, 0.5, 2), urand(&st, 2, 3)}, g[3];
+    double v = geom_grid_eval(&gr, x, g);
+    cr_expect(fabs(v - (c[0] * x[0] + c[1] * x[1] + c[2] * x[2] + c[3])) < 1e-13);
+    for (int a = 0; a < 3; a++) cr_expect(fabs(g[a] - c[a]) < 1e-12);
+  }
+  /* a bilinear field: the gradient of the interpolant is exact too */
+  for (int k = 0; k < n[2]; k++)
+    for (int j = 0; j < n[1]; j++)
+      for (int i = 0; i < n[0]; i++) gr.v[i + n[0] * (j + n[1] * k)] = (lo[0] + i * dx) * (lo[2] + k * dx);
+  double x[3] = {0.1, 1.0, 2.3}, g[3];
+  double v = geom_grid_eval(&gr, x, g);
+  cr_expect(fabs(v - 0.23) < 1e-13 && fabs(g[0] - 2.3) < 1e-12 && fabs(g[2] - 0.1) < 1e-12 && fabs(g[1]) < 1e-12);
+  /* outside the box: clamped to the nearest point */
+  double xo[3] = {5.0, 1.0, 2.3};
+  cr_expect(fabs(geom_grid_eval(&gr, xo, NULL) - 1.0 * 2.3) < 1e-13);
+  geom_grid_free(&gr);
+}
+
+/* ---------------------------------------------- ball classification */
+
+Test(geom, ball_class) {
+  struct geom g;
+  double a[3] = {0, 0, 0}, b[3] = {1, 1, 1}, n[3], d;
+  one_object(&g, GEOM_BOX, a, b, 0);
+  double centre[3] = {0.5, 0.5, 0.5}, face[3] = {0.5, 0.5, 0.05}, edge[3] = {0.05, 0.5, 0.05};
+  cr_expect(geom_ball_class(&g, centre, 0.1, NULL, NULL) == GEOM_BALL_IN);
+  cr_expect(geom_ball_class(&g, face, 0.1, n, &d) == GEOM_BALL_FLAT);
+  cr_expect(fabs(d - 0.05) < 1e-15 && n[2] == 1.0);
+  cr_expect(geom_ball_class(&g, edge, 0.1, NULL, NULL) == GEOM_BALL_COMPLEX);
+  double far[3] = {3, 3, 3};
+  cr_expect(geom_ball_class(&g, far, 0.1, NULL, NULL) == GEOM_BALL_OUT);
+  geom_free(&g);
+}
+
+/* ---------------------------------------------------------------- γ */
+
+/* Gauss–Legendre nodes and weights on [-1, 1]. */
+static void gauss_legendre(int n, double *x, double *w) {
+  for (int i = 0; i < n; i++) {
+    double z = cos(TEST_PI * (i + 0.75) / (n + 0.5)), dp = 1.0;
+    for (int it = 0; it < 100; it++) {
+      double p0 = 1.0, p1 = z;
+      for (int k = 2; k <= n; k++) {
+        double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
+      dp = n * (z * p1 - p0) / (z * z - 1.0);
+      double dz = p1 / dp;
+      z -= dz;
+      if (fabs(dz) < 1e-16) break;
+    }
+    x[i] = z;
+    w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+  }
+}
+
+/* Brute force γ for an axis-aligned box: composite 6-point Gauss–Legendre
+ * over box ∩ (support cube), panels <= h/6: the support sphere is the only
+ * kink and W is C³ there, so this is good to ~1e-8 (see test_kernel.c). */
+static double brute_box(const struct kernel *k, const double bl[3], const double bh[3], const double x[3]) {
+  enum { NG = 6 };
+  double gx[NG], gw[NG];
+  gauss_legendre(NG, gx, gw);
+  double *node[3], *wt[3];
+  int cnt[3];
+  for (int a = 0; a < 3; a++) {
+    double lo = fmax(bl[a], x[a] - k->support), hi = fmin(bh[a], x[a] + k->support);
+    if (hi <= lo) return 0.0;
+    int np = (int)ceil((hi - lo) / (k->h / 6.0));
+    double pw = (hi - lo) / np;
+    cnt[a] = np * NG;
+    node[a] = malloc(cnt[a] * sizeof(double));
+    wt[a] = malloc(cnt[a] * sizeof(double));
+    for (int i = 0; i < cnt[a]; i++) {
+      node[a][i] = lo + pw * (i / NG + 0.5 + 0.5 * gx[i % NG]) - x[a];
+      wt[a][i] = 0.5 * pw * gw[i % NG];
+    }
+  }
+  double s = 0.0;
+  for (int i = 0; i < cnt[0]; i++)
+    for (int j = 0; j < cnt[1]; j++) {
+      double r2 = node[0][i] * node[0][i] + node[1][j] * node[1][j], w2 = wt[0][i] * wt[1][j];
+      for (int l = 0; l < cnt[2]; l++) s += w2 * wt[2][l] * kernel_w(k, sqrt(r2 + node[2][l] * node[2][l]));
+    }
+  for (int a = 0; a < 3; a++) {
+    free(node[a]);
+    free(wt[a]);
+  }
+  return s;
+}
+
+/* Brute force γ inside a sphere of radius R about the origin at distance D
+ * from the centre: axisymmetric, so a 2-D Gauss–Legendre integral over
+ * (z, ρ) of 2πρ W, split at the z where the sphere leaves the support. */
+static double brute_sphere(const struct kernel *k, double R, double D) {
+  enum { NG = 24 };
+  double gx[NG], gw[NG];
+  gauss_legendre(NG, gx, gw);
+  double T = k->support, z0 = fmax(-R, D - T), z1 = fmin(R, D + T);
+  /* ρ_max(z) = min(√(R² − z²), √(T² − (z − D)²)); they cross where z = zc */
+  double zc = (R * R - T * T + D * D) / (2.0 * D);
+  double br[4] = {z0, z1, z1, z1};
+  int nb = 2;
+  if (zc > z0 && zc < z1) {
+    br[1] = zc;
+    br[2] = z1;
+    nb = 3;
+  }
+  double s = 0.0;
+  for (int p = 0; p + 1 < nb; p++)
+    for (int sub = 0; sub < 8; sub++) {
+      double za = br[p] + (br[p + 1] - br[p]) * sub / 8.0, zb = br[p] + (br[p + 1] - br[p]) * (sub + 1) / 8.0;
+      for (int i = 0; i < NG; i++) {
+        double z = 0.5 * (za + zb) + 0.5 * (zb - za) * gx[i], wz = 0.5 * (zb - za) * gw[i];
+        double rm = fmin(sqrt(fmax(0.0, R * R - z * z)), sqrt(fmax(0.0, T * T - (z - D) * (z - D))));
+        for (int j = 0; j < NG; j++) {
+          double rho = 0.5 * rm * (1.0 + gx[j]), wr = 0.5 * rm * gw[j];
+          s += wz * wr * 2.0 * TEST_PI * rho * kernel_w(k, sqrt(rho * rho + (z - D) * (z - D)));
+        }
+      }
+    }
+  return s;
+}
+
+static void box_walls(struct geom *g, const double lo[3], const double hi[3]) {
+  geom_init(g);
+  geom_add_object(g, add_prim(g, GEOM_BOX, lo, hi, 0), "tank");
+}
+
+static struct geom_wall_sample sample(const struct geom_gamma *gg, const struct geom *g, double x, double y,
+                                      double z) {
+  double p[3] = {x, y, z};
+  struct geom_wall_sample s;
+  geom_gamma_sample(gg, g, p, &s);
+  return s;
+}
+
+Test(gamma, flat_wall_table_only) {
+  struct geom g;
+  double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+  box_walls(&g, lo, hi);
+  struct kernel k;
+  kernel_init(&k, KERNEL_WENDLAND_C2, 0.01);
+  struct geom_gamma gg;
+  cr_assert(geom_gamma_build(&gg, &g, &k, 0.0, lo, hi, NULL) == CORE_OK);
+  cr_expect(!gg.has_residual);
+  struct geom_wall_sample s = sample(&gg, &g, 0.5, 0.5, 0.0);
+  cr_expect(fabs(s.gamma - 0.5) < 1e-12, "γ on the wall %.15f", s.gamma);
+  cr_expect(fabs(s.grad_gamma[2] - kernel_halfspace_deriv(&k, 0.0)) < 1e-9 / k.h);
+  for (int j = 0; j < 50; j++) {
+    double d = j * 0.0413 * k.h;
+    s = sample(&gg, &g, 0.5, 0.5, d);
+    cr_expect(fabs(s.gamma - kernel_halfspace(&k, d)) < 1e-12, "table at %.3fh", d / k.h);
+  }
+  s = sample(&gg, &g, 0.5, 0.5, 2.0 * k.h);
+  cr_expect(s.gamma == 1.0 && s.grad_gamma[2] == 0.0);
+  s = sample(&gg, &g, 0.5, 0.5, 0.3);
+  cr_expect(s.gamma == 1.0 && s.wall == 0 && fabs(s.phi - 0.3) < 1e-15);
+  geom_gamma_free(&gg);
+  geom_free(&g);
+}
+
+/* A small tank, h = 1 cm, the default grid spacing h/2. */
+struct tank {
+  struct geom g;
+  struct kernel k;
+  struct geom_gamma gg;
+  double lo[3], hi[3];
+};
+
+static void tank_build(struct tank *t) {
+  double lo[3] = {0, 0, 0}, hi[3] = {0.12, 0.1, 0.08};
+  memcpy(t->lo, lo, sizeof lo);
+  memcpy(t->hi, hi, sizeof hi);
+  box_walls(&t->g, lo, hi);
+  kernel_init(&t->k, KERNEL_WENDLAND_C2, 0.01);
+  struct core_err err;
+  cr_assert(geom_gamma_build(&t->gg, &t->g, &t->k, 0.5 * t->k.h, lo, hi, &err) == CORE_OK, "%s", err.msg);
+  cr_assert(t->gg.has_residual && t->gg.n_residual_nodes > 0);
+}
+
+static void tank_free(struct tank *t) {
+  geom_gamma_free(&t->gg);
+  geom_free(&t->g);
+}
+
+Test(gamma, box_flat_edge_corner) {
+  struct tank t;
+  tank_build(&t);
+  double h = t.k.h;
+  /* middle of a face: exact table values, with the grid in place */
+  struct geom_wall_sample s = sample(&t.gg, &t.g, 0.06, 0.05, 0.0);
+  cr_expect(fabs(s.gamma - 0.5) < 1e-6, "face γ %.9f", s.gamma);
+  s = sample(&t.gg, &t.g, 0.0577, 0.0323, 0.0);
+  cr_expect(fabs(s.gamma - 0.5) < 1e-6, "face γ off-centre %.9f", s.gamma);
+  s = sample(&t.gg, &t.g, 0.06, 0.05, 0.37 * h);
+  cr_expect(fabs(s.gamma - kernel_halfspace(&t.k, 0.37 * h)) < 1e-6);
+  s = sample(&t.gg, &t.g, 0.06, 0.05, 2.0 * h);
+  cr_expect(fabs(s.gamma - 1.0) < 1e-12);
+  s = sample(&t.gg, &t.g, 0.06, 0.05, 0.04);
+  cr_expect(s.gamma == 1.0);
+  /* on an edge: 1/4 by symmetry; in a corner: 1/8 */
+  s = sample(&t.gg, &t.g, 0.0, 0.05, 0.0);
+  cr_expect(fabs(s.gamma - 0.25) < 2.5e-3, "edge γ %.6f", s.gamma);
+  s = sample(&t.gg, &t.g, 0.0, 0.0, 0.0);
+  cr_expect(fabs(s.gamma - 0.125) < 0.02 * 0.125, "corner γ %.6f", s.gamma);
+  s = sample(&t.gg, &t.g, 0.12, 0.1, 0.08);
+  cr_expect(fabs(s.gamma - 0.125) < 0.02 * 0.125, "far corner γ %.6f", s.gamma);
+  tank_free(&t);
+}
+
+/* γ near an edge and a corner against brute force at random points inside,
+ * within 2h of the walls. Measured: max |error| ~3e-3 (near the corner's
+ * diagonal at φ ~ h, interpolation-limited at spacing h/2), mean ~4e-4. */
+Test(gamma, box_vs_brute_force) {
+  struct tank t;
+  tank_build(&t);
+  double h = t.k.h, emax = 0.0, esum = 0.0;
+  unsigned st = 99u;
+  int n = 40;
+  for (int i = 0; i < n; i++) {
+    double x[3] = {urand(&st, 0.0, 2.2 * h), urand(&st, 0.0, 2.2 * h), urand(&st, 0.0, 2.2 * h)};
+    if (i < n / 2) x[1] = urand(&st, 0.04, 0.06); /* edge along y */
+    double bf = brute_box(&t.k, t.lo, t.hi, x);
+    struct geom_wall_sample s = sample(&t.gg, &t.g, x[0], x[1], x[2]);
+    double e = fabs(s.gamma - bf);
+    cr_expect(e < 4e-3, "(%.3f %.3f %.3f)h: γ %.6f brute %.6f", x[0] / h, x[1] / h, x[2] / h, s.gamma, bf);
+    emax = fmax(emax, e);
+    esum += e;
+  }
+  cr_expect(esum / n < 1e-3, "mean error %.2e (max %.2e)", esum / n, emax);
+  tank_free(&t);
+}
+
+/* ∇γ against central differences of the sampled γ (the interpolant is C0,
+ * C1 only within cells: the step is tiny and points straddling a cell face
+ * are rare; tolerance relative to the largest gradient, 0.75/h). */
+Test(gamma, gradient_vs_finite_difference) {
+  struct tank t;
+  tank_build(&t);
+  double h = t.k.h, e = 1e-7 * h;
+  unsigned st = 5u;
+  int bad = 0;
+  for (int i = 0; i < 300; i++) {
+    double x[3] = {urand(&st, 0.02 * h, 2.3 * h), urand(&st, 0.02 * h, 2.3 * h), urand(&st, 0.02 * h, 2.3 * h)};
+    if (i % 3 == 0) x[1] = 0.05;
+    struct geom_wall_sample s = sample(&t.gg, &t.g, x[0], x[1], x[2]);
+    double err = 0.0;
+    for (int a = 0; a < 3; a++) {
+      double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]};
+      xp[a] += e;
+      xm[a] -= e;
+      double fd = (sample(&t.gg, &t.g, xp[0], xp[1], xp[2]).gamma - sample(&t.gg, &t.g, xm[0], xm[1], xm[2]).gamma) / (2 * e);
+      err = fmax(err, fabs(fd - s.grad_gamma[a]) * h);
+    }
+    if (err > 1e-5) bad++;
+  }
+  cr_expect(bad <= 3, "%d of 300 points with |∇γ − FD| h > 1e-5", bad);
+  tank_free(&t);
+}
+
+/* ∇γ of the grid against the brute-force gradient (by central differences
+ * of the brute-force γ): the interpolated gradient is accurate to O(dx³). */
+Test(gamma, gradient_vs_brute_force) {
+  struct tank t;
+  tank_build(&t);
+  double h = t.k.h, e = 1e-3 * h;
+  double pts[3][3] = {{0.4 * h, 0.05, 0.6 * h}, {0.5 * h, 0.7 * h, 0.45 * h}, {1.3 * h, 0.05, 0.35 * h}};
+  for (int p = 0; p < 3; p++) {
+    struct geom_wall_sample s = sample(&t.gg, &t.g, pts[p][0], pts[p][1], pts[p][2]);
+    for (int a = 0; a < 3; a++) {
+      double xp[3] = {pts[p][0], pts[p][1], pts[p][2]}, xm[3] = {pts[p][0], pts[p][1], pts[p][2]};
+      xp[a] += e;
+      xm[a] -= e;
+      double fd = (brute_box(&t.k, t.lo, t.hi, xp) - brute_box(&t.k, t.lo, t.hi, xm)) / (2 * e);
+      cr_expect(fabs(fd - s.grad_gamma[a]) * h < 2e-2, "point %d axis %d: ∇γ h %.5f brute %.5f", p, a,
+                s.grad_gamma[a] * h, fd * h);
+    }
+  }
+  tank_free(&t);
+}
+
+/* Curved wall: inside a sphere of radius 5h, γ against the axisymmetric
+ * brute force. The correction from the flat table is ~1e-2 here; measured
+ * error of the grid ~1e-4. */
+Test(gamma, sphere_vs_brute_force) {
+  struct geom g;
+  geom_init(&g);
+  double c[3] = {0, 0, 0};
+  geom_add_object(&g, add_prim(&g, GEOM_SPHERE, c, NULL, 0.05), "ball");
+  struct kernel k;
+  kernel_init(&k, KERNEL_WENDLAND_C2, 0.01);
+  struct geom_gamma gg;
+  double lo[3] = {-0.05, -0.05, -0.05}, hi[3] = {0.05, 0.05, 0.05};
+  cr_assert(geom_gamma_build(&gg, &g, &k, 0.5 * k.h, lo, hi, NULL) == CORE_OK);
+  unsigned st = 3u;
+  double emax = 0.0, corr = 0.0;
+  for (int i = 0; i < 12; i++) {
+    double depth = urand(&st, 0.05, 2.0) * k.h, dir[3] = {urand(&st, -1, 1), urand(&st, -1, 1), urand(&st, -1, 1)};
+    double l = vec3_norm(dir), D = 0.05 - depth;
+    struct geom_wall_sample s = sample(&gg, &g, D * dir[0] / l, D * dir[1] / l, D * dir[2] / l);
+    double bf = brute_sphere(&k, 0.05, D);
+    emax = fmax(emax, fabs(s.gamma - bf));
+    corr = fmax(corr, fabs(kernel_halfspace(&k, depth) - bf));
+    cr_expect(fabs(s.gamma - bf) < 1e-3, "depth %.3fh: γ %.6f brute %.6f", depth / k.h, s.gamma, bf);
+  }
+  cr_expect(corr > 5e-3, "the curvature correction should be visible (%.2e)", corr);
+  geom_gamma_free(&gg);
+  geom_free(&g);
+}
+
+Test(gamma, bytes_and_errors) {
+  struct tank t;
+  tank_build(&t);
+  size_t n = (size_t)t.gg.residual.n[0] * t.gg.residual.n[1] * t.gg.residual.n[2];
+  cr_expect(geom_gamma_bytes(&t.gg) >= 4 * n * sizeof(double));
+  cr_expect(t.gg.build_seconds >= 0.0);
+  struct geom_gamma gg;
+  struct core_err err;
+  double lo[3] = {0, 0, 0}, hi[3] = {1e3, 1e3, 1e3};
+  cr_expect(geom_gamma_build(&gg, &t.g, &t.k, 1e-4, lo, hi, &err) == CORE_ERR_MEMORY);
+  cr_expect(strstr(err.msg, "gamma grid") != NULL);
+  double bad[3] = {1, 0, 0};
+  cr_expect(geom_gamma_build(&gg, &t.g, &t.k, 1e-2, bad, lo, &err) == CORE_ERR_INPUT);
+  tank_free(&t);
+}
+
+/* ---------------------------------------------------------- surface */
+
+static int cmp_edge(const void *a, const void *b) {
+  const int64_t *x = a, *y = b;
+  return (*x > *y) - (*x < *y);
+}
+
+Test(surface, box_is_closed_on_phi_zero_with_the_right_area) {
+  struct geom g;
+  double lo[3] = {0, 0, 0}, hi[3] = {0.4, 0.06, 0.15};
+  box_walls(&g, lo, hi);
+  struct geom_surface s;
+  geom_surface_extract(&g, lo, hi, 0.0071, &s);
+  cr_assert(s.n_tri > 0 && s.n_vert > 0);
+  double area = 0.0, pmax = 0.0;
+  for (size_t v = 0; v < s.n_vert; v++) pmax = fmax(pmax, fabs(geom_phi(&g, s.xyz + 3 * v, NULL, NULL)));
+  int64_t *edges = malloc(3 * s.n_tri * sizeof *edges);
+  for (size_t t = 0; t < s.n_tri; t++) {
+    const int32_t *tr = s.tri + 3 * t;
+    double e1[3], e2[3], nr[3];
+    vec3_sub(s.xyz + 3 * (size_t)tr[1], s.xyz + 3 * (size_t)tr[0], e1);
+    vec3_sub(s.xyz + 3 * (size_t)tr[2], s.xyz + 3 * (size_t)tr[0], e2);
+    vec3_cross(e1, e2, nr);
+    area += 0.5 * vec3_norm(nr);
+    for (int e = 0; e < 3; e++) {
+      int64_t a = tr[e], b = tr[(e + 1) % 3];
+      /* directed edges: in a closed, consistently oriented surface each
+       * directed edge a->b is matched by exactly one b->a */
+      edges[3 * t + e] = a * (int64_t)s.n_vert + b;
+    }
+  }
+  qsort(edges, 3 * s.n_tri, sizeof *edges, cmp_edge);
+  size_t unmatched = 0;
+  for (size_t i = 0; i < 3 * s.n_tri; i++) {
+    int64_t a = edges[i] / (int64_t)s.n_vert, b = edges[i] % (int64_t)s.n_vert, rev = b * (int64_t)s.n_vert + a;
+    int64_t *hit = bsearch(&rev, edges, 3 * s.n_tri, sizeof *edges, cmp_edge);
+    if (!hit) unmatched++;
+    if (i > 0) cr_expect(edges[i] != edges[i - 1], "directed edge used twice");
+  }
+  cr_expect(unmatched == 0, "%zu open edges", unmatched);
+  cr_expect(pmax < 1e-9, "vertex off the surface by %.2e", pmax);
+  double exact = 2.0 * (0.4 * 0.06 + 0.4 * 0.15 + 0.06 * 0.15);
+  cr_expect(fabs(area - exact) < 0.03 * exact, "area %.6f vs %.6f", area, exact);
+  /* normals point into the domain: the signed volume of the surface is negative
+   * for inward normals */
+  double vol = 0.0;
+  for (size_t t = 0; t < s.n_tri; t++) {
+    const double *p0 = s.xyz + 3 * (size_t)s.tri[3 * t], *p1 = s.xyz + 3 * (size_t)s.tri[3 * t + 1],
+                 *p2 = s.xyz + 3 * (size_t)s.tri[3 * t + 2];
+    double c[3];
+    vec3_cross(p1, p2, c);
+    vol += vec3_dot(p0, c) / 6.0;
+  }
+  cr_expect(fabs(-vol - 0.4 * 0.06 * 0.15) < 0.05 * 0.4 * 0.06 * 0.15, "enclosed volume %.6e", -vol);
+  free(edges);
+  geom_surface_free(&s);
+  geom_free(&g);
+}

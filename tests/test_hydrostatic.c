@@ -1,0 +1,67 @@
+// ctest-label: slow
+/* Water at rest in a box for 1 s of physical time (cases/hydrostatic.yaml).
+ * Reference: hydrostatics, p = ρ0 g (H − z), with H the free-surface level;
+ * the liquid must stay at rest inside the walls (method.md §3 and §5: the
+ * boundary-corrected pressure term gives no spurious force for a hydrostatic
+ * field, and the last-line wall guard must not be needed once it has settled). */
+#include <criterion/criterion.h>
+#include <string.h>
+
+#include "config.h"
+#include "diag.h"
+#include "sim.h"
+
+#define CASE_PATH DEMSPH_SOURCE_DIR "/cases/hydrostatic.yaml"
+
+static double kinetic_energy(const struct part_fluid *p) {
+  double ke = 0.0;
+  for (size_t a = 0; a < p->n_local; a++)
+    ke += 0.5 * p->mass[a] * (p->vx[a] * p->vx[a] + p->vy[a] * p->vy[a] + p->vz[a] * p->vz[a]);
+  return ke;
+}
+
+Test(hydrostatic, tank_at_rest_for_one_second, .timeout = 1200) {
+  struct config_case c;
+  struct core_err err;
+  cr_assert_eq(config_load(CASE_PATH, NULL, 0, &c, &err), CORE_OK, "%s", err.msg);
+  struct sim s;
+  cr_assert_eq(sim_setup(&s, &c, &err), CORE_OK, "%s", err.msg);
+  const double H = 0.1, rho0 = c.fluid.density, g = 9.81, h = s.sph.kern.h;
+  struct sim_failure fail;
+  uint64_t clamps_at_01 = 0;
+  double ke_mid = 0.0, ke_peak = 0.0;
+  while (s.t < 1.0 - 1e-12) {
+    cr_assert_eq(sim_step(&s, 1.0 - s.t, &fail), CORE_OK, "step %lld t=%g: %s", (long long)fail.step, fail.time,
+                 fail.cause);
+    if (s.t <= 0.1) clamps_at_01 = s.wall_clamps;
+    const double ke = kinetic_energy(&s.fluid);
+    if (ke > ke_peak) ke_peak = ke;
+    if (s.t <= 0.5) ke_mid = ke;
+  }
+  const double ke_end = kinetic_energy(&s.fluid);
+  cr_log_info("hydrostatic: ke peak %.3g J, at 0.5 s %.3g J, at 1 s %.3g J; clamps %llu (%llu after 0.1 s)", ke_peak,
+              ke_mid, ke_end, (unsigned long long)s.wall_clamps, (unsigned long long)(s.wall_clamps - clamps_at_01));
+  cr_assert_lt(ke_end, ke_mid, "kinetic energy must decay");
+  cr_assert_lt(ke_mid, ke_peak, "kinetic energy must decay");
+  cr_assert_eq(s.wall_clamps - clamps_at_01, 0, "wall clamps after 0.1 s: %llu",
+               (unsigned long long)(s.wall_clamps - clamps_at_01));
+  cr_assert_eq(s.lost, 0);
+
+  /* every particle below the top 3h layer: |p − ρ0 g (H − z)| <= 2 % of ρ0 g (H − z) */
+  const struct part_fluid *p = &s.fluid;
+  double worst = 0.0;
+  size_t checked = 0;
+  for (size_t a = 0; a < p->n_local; a++) {
+    cr_assert_gt(p->phi[a], 0.0, "particle %lld outside the walls", (long long)p->id[a]);
+    if (p->z[a] > H - 3 * h) continue;
+    const double ref = rho0 * g * (H - p->z[a]);
+    const double rel = fabs(p->pres[a] - ref) / ref;
+    if (rel > worst) worst = rel;
+    checked++;
+  }
+  cr_log_info("hydrostatic: worst relative pressure error %.4f over %zu particles", worst, checked);
+  cr_assert_gt(checked, p->n_local / 2);
+  cr_assert_leq(worst, 0.02, "worst relative pressure error %.4f > 2 %%", worst);
+  sim_free(&s);
+  config_free(&c);
+}
