@@ -29,9 +29,11 @@
 #include <string.h>
 
 #define GAMMA_TABLE_N 2001 /* flat-wall table entries over [0, 2h] */
-/* Ray directions per integrated node: 256 gives node errors <~1e-3 near box
- * edges (5e-4 at 512, for twice the build time); interpolation between
- * nodes dominates the error anyway. */
+/* Ray directions per integrated node. 256 spherical-Fibonacci points give
+ * node errors <~1e-3 near box edges and curved walls (5e-4 at 512, for twice
+ * the build time); interpolation between nodes dominates the error anyway.
+ * (A product rule in μ = s·n and azimuth about the normal was tried: no
+ * better at equal cost.) */
 #define GAMMA_N_DIR 256
 
 /* Everything the node integration needs, shared read-only by the threads. */
@@ -330,8 +332,15 @@ int geom_gamma_build(struct geom_gamma *gg, const struct geom *walls, const stru
     geom_grid_alloc(&gg->residual, glo, grid_dx, n);
     for (int a = 0; a < 3; a++) geom_grid_alloc(&gg->residual_grad[a], glo, grid_dx, n);
     gg->has_residual = 1;
-    struct gamma_ctx c = {walls, k, fibonacci_directions(GAMMA_N_DIR), GAMMA_N_DIR, 0.125 * k->h, 1e-10 * k->h,
-                          kernel_halfspace_deriv(k, 0.0), 0.0, NULL, NULL, NULL, NULL};
+    struct gamma_ctx c;
+    memset(&c, 0, sizeof c);
+    c.walls = walls;
+    c.k = k;
+    c.step_min = 0.125 * k->h;
+    c.tol_t = 1e-10 * k->h;
+    c.a0 = kernel_halfspace_deriv(k, 0.0);
+    c.dir = fibonacci_directions(GAMMA_N_DIR);
+    c.n_dir = GAMMA_N_DIR;
     radial_tables(&c);
     fill_grid(gg, &c);
     free((void *)c.dir);

@@ -175,6 +175,80 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
   p->n_nbr[a] = s->nn;
 }
 
+/* The force sweep in two passes per particle: a branch-free filter that
+ * compacts the neighbours (in the strips' order) into a small buffer with
+ * their pair data, then a lane loop over the buffer that gcc vectorises. The
+ * pair terms are those of sph_iact_force, bit for bit; the sums over
+ * neighbours are kept as SPH_LANES partial sums (neighbour j of the list goes
+ * to lane j % SPH_LANES) added in a fixed order at the end, so a particle's
+ * result depends only on its neighbour list, never on the thread count. */
+#define SPH_LANES 8
+#define SPH_BUF 256 /* multiple of SPH_LANES */
+
+struct sph_hits {
+  double dx[SPH_BUF], dy[SPH_BUF], dz[SPH_BUF], r2[SPH_BUF], f[SPH_BUF];
+  double mb[SPH_BUF], rhob[SPH_BUF], xpb[SPH_BUF], wxb[SPH_BUF], wyb[SPH_BUF], wzb[SPH_BUF];
+  uint32_t idx[SPH_BUF + 1];
+};
+
+struct sph_lanes {
+  double ax[SPH_LANES], ay[SPH_LANES], az[SPH_LANES], div[SPH_LANES], diff[SPH_LANES];
+};
+
+/* Accumulates the m hits in h (m <= SPH_BUF) into the lane sums L. */
+static void sph_flush(const struct kernel *kern, const struct sph_iact_consts *k, const struct sph_iact_self *self,
+                      const struct part_fluid *p, const double *xp, struct sph_hits *restrict h, size_t m,
+                      struct sph_lanes *restrict L) {
+  for (size_t j = 0; j < m; j++) {
+    const uint32_t b = h->idx[j];
+    h->mb[j] = p->mass[b];
+    h->rhob[j] = p->dens_eval[b];
+    h->xpb[j] = xp[b];
+    h->wxb[j] = p->wx[b];
+    h->wyb[j] = p->wy[b];
+    h->wzb[j] = p->wz[b];
+  }
+  /* pad to whole lanes with neighbours whose every term is exactly ±0 */
+  const size_t mpad = (m + SPH_LANES - 1) / SPH_LANES * SPH_LANES;
+  for (size_t j = m; j < mpad; j++) {
+    h->dx[j] = h->dy[j] = h->dz[j] = 0.0;
+    h->r2[j] = 0.0;
+    h->mb[j] = 0.0;
+    h->rhob[j] = 1.0;
+    h->xpb[j] = 0.0;
+    h->wxb[j] = self->wx;
+    h->wyb[j] = self->wy;
+    h->wzb[j] = self->wz;
+  }
+  if (kern->kind == KERNEL_WENDLAND_C2) {
+    const double inv_h = kern->inv_h, sigma_f = kern->sigma_f;
+    for (size_t j = 0; j < mpad; j++) { /* kernel_f, Wendland branch, as a select */
+      const double q = sqrt(h->r2[j]) * inv_h;
+      const double t = 1.0 - 0.5 * q;
+      const double f = sigma_f * t * t * t;
+      h->f[j] = q >= 2.0 ? 0.0 : f;
+    }
+  } else {
+    for (size_t j = 0; j < mpad; j++) h->f[j] = kernel_f(kern, sqrt(h->r2[j]));
+  }
+  for (size_t j = 0; j < mpad; j += SPH_LANES)
+    for (int l = 0; l < SPH_LANES; l++) {
+      const size_t i = j + (size_t)l;
+      const struct sph_iact_terms t = sph_iact_terms(k, self, h->dx[i], h->dy[i], h->dz[i], h->r2[i], h->f[i],
+                                                     h->mb[i], h->rhob[i], h->xpb[i], h->wxb[i], h->wyb[i],
+                                                     h->wzb[i]);
+      L->ax[l] += t.ax;
+      L->ay[l] += t.ay;
+      L->az[l] += t.az;
+      L->div[l] += t.div;
+      L->diff[l] += t.diff;
+    }
+}
+
+static double lane_sum(const double v[SPH_LANES]) {
+  return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+}
+
 void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p, double *work,
                 struct sph_extremes *ext) {
   const size_t n_all = p->n, n = p->n_local;
@@ -194,28 +268,46 @@ void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct p
   for (size_t b = 0; b < n_all; b++) xp[b] = p->pres[b] / (p->dens_eval[b] * p->dens_eval[b]);
 
   double max_acc2 = 0.0, max_speed2 = 0.0;
-#pragma omp parallel for schedule(dynamic, 256) reduction(max : max_acc2, max_speed2)
-  for (size_t a = 0; a < n; a++) {
-    uint32_t begin[9], end[9];
-    nbr_strips(g, g->key[a], begin, end);
-    struct sph_iact_self self = {p->x[a], p->y[a], p->z[a], p->wx[a], p->wy[a], p->wz[a],
-                                 p->dens_eval[a], xp[a], 0.0, 0.0};
-    hydrostatic_expansion(prm, self.rho, &self.hydro_k1, &self.hydro_k2);
-    struct sph_iact_sums s = {0};
-    for (int st = 0; st < 9; st++)
-      for (uint32_t b = begin[st]; b < end[st]; b++) {
-        const double dx = self.x - p->x[b], dy = self.y - p->y[b], dz = self.z - p->z[b];
-        const double r2 = dx * dx + dy * dy + dz * dz;
-        if (r2 >= supp2 || b == a) continue;
-        const double f = kernel_f(kern, sqrt(r2));
-        sph_iact_force(&k, &self, &s, dx, dy, dz, r2, f, p->mass[b], p->dens_eval[b], xp[b], p->wx[b],
-                       p->wy[b], p->wz[b]);
-      }
-    finish_particle(prm, p, a, &s);
-    const double acc2 = p->ax[a] * p->ax[a] + p->ay[a] * p->ay[a] + p->az[a] * p->az[a];
-    const double sp2 = self.wx * self.wx + self.wy * self.wy + self.wz * self.wz;
-    if (acc2 > max_acc2) max_acc2 = acc2;
-    if (sp2 > max_speed2) max_speed2 = sp2;
+#pragma omp parallel reduction(max : max_acc2, max_speed2)
+  {
+    struct sph_hits hits; /* per thread, on the stack: no allocation */
+#pragma omp for schedule(dynamic, 256)
+    for (size_t a = 0; a < n; a++) {
+      uint32_t begin[9], end[9];
+      nbr_strips(g, g->key[a], begin, end);
+      struct sph_iact_self self = {p->x[a], p->y[a], p->z[a], p->wx[a], p->wy[a], p->wz[a],
+                                   p->dens_eval[a], xp[a], 0.0, 0.0};
+      hydrostatic_expansion(prm, self.rho, &self.hydro_k1, &self.hydro_k2);
+      struct sph_lanes L = {0};
+      int nn = 0;
+      size_t m = 0;
+      const double *restrict px = p->x, *restrict py = p->y, *restrict pz = p->z;
+      for (int st = 0; st < 9; st++)
+        for (uint32_t b = begin[st]; b < end[st]; b++) {
+          const double dx = self.x - px[b], dy = self.y - py[b], dz = self.z - pz[b];
+          const double r2 = dx * dx + dy * dy + dz * dz;
+          hits.dx[m] = dx;
+          hits.dy[m] = dy;
+          hits.dz[m] = dz;
+          hits.r2[m] = r2;
+          hits.idx[m] = b;
+          m += (size_t)((r2 < supp2) & (b != a));
+          if (m == SPH_BUF) {
+            sph_flush(kern, &k, &self, p, xp, &hits, m, &L);
+            nn += (int)m;
+            m = 0;
+          }
+        }
+      if (m) sph_flush(kern, &k, &self, p, xp, &hits, m, &L);
+      nn += (int)m;
+      const struct sph_iact_sums s = {lane_sum(L.ax), lane_sum(L.ay), lane_sum(L.az), lane_sum(L.div),
+                                      lane_sum(L.diff), nn};
+      finish_particle(prm, p, a, &s);
+      const double acc2 = p->ax[a] * p->ax[a] + p->ay[a] * p->ay[a] + p->az[a] * p->az[a];
+      const double sp2 = self.wx * self.wx + self.wy * self.wy + self.wz * self.wz;
+      if (acc2 > max_acc2) max_acc2 = acc2;
+      if (sp2 > max_speed2) max_speed2 = sp2;
+    }
   }
   ext->max_acc = sqrt(max_acc2);
   ext->max_speed = sqrt(max_speed2);

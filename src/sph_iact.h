@@ -63,4 +63,37 @@ static inline void sph_iact_force(const struct sph_iact_consts *k, const struct 
   s->nn += 1;
 }
 
+/* Lane form of sph_iact_force for the vectorised sweep: the same terms with
+ * the same operand order, the branch replaced by a select, so that every
+ * pair's contributions are bit-identical to sph_iact_force's. The caller
+ * keeps one partial sum per lane; *d receives the five contributions. */
+struct sph_iact_terms {
+  double ax, ay, az, div, diff;
+};
+
+static inline struct sph_iact_terms sph_iact_terms(const struct sph_iact_consts *k, const struct sph_iact_self *a,
+                                                   double dx, double dy, double dz, double r2, double f,
+                                                   double mb, double rhob, double xpb, double wxb, double wyb,
+                                                   double wzb) {
+  struct sph_iact_terms t;
+  const double ux = a->wx - wxb, uy = a->wy - wyb, uz = a->wz - wzb;
+  const double u_dot_x = ux * dx + uy * dy + uz * dz;
+  const double mf = mb * f;
+  t.div = mf * u_dot_x;
+  const double inv_rhob = 1.0 / rhob;
+  double coef_x = -mf * (a->xp + xpb);
+  const double inv_r2e = 1.0 / (r2 + k->eta2);
+  const double pi_ab = -k->alpha_c0_h * u_dot_x * inv_r2e * 2.0 / (a->rho + rhob);
+  const double coef_av = coef_x - mf * pi_ab;
+  coef_x = u_dot_x < 0.0 ? coef_av : coef_x;
+  const double coef_u = mf * k->two_mu * r2 * inv_r2e * inv_rhob / a->rho;
+  t.ax = coef_x * dx + coef_u * ux;
+  t.ay = coef_x * dy + coef_u * uy;
+  t.az = coef_x * dz + coef_u * uz;
+  const double q = -(k->gx * dx + k->gy * dy + k->gz * dz);
+  const double rho_h = q * (a->hydro_k1 + 0.5 * a->hydro_k2 * q);
+  t.diff = mb * inv_rhob * (rhob - a->rho - rho_h) * f;
+  return t;
+}
+
 #endif

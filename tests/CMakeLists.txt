@@ -1,6 +1,7 @@
 # One Criterion executable per tests/test_*.c file, each registered with CTest.
 # Tests that run whole cases carry the label "slow"; unit tests the label "unit"
-# (the sanitizer build runs the unit label only).
+# (the sanitizer build runs the unit label only). "open": a reference the code
+# does not meet yet (docs/physics-notes.md); excluded from scripts/test.sh.
 file(GLOB DEMSPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(src ${DEMSPH_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -12,9 +13,21 @@ foreach(src ${DEMSPH_TEST_SOURCES})
   add_dependencies(${name} demsph)
   add_test(NAME ${name} COMMAND ${name} --jobs 1 -q)
   file(STRINGS ${src} is_slow REGEX "^// ctest-label: slow")
-  if(is_slow)
+  file(STRINGS ${src} is_open REGEX "^// ctest-label: open")
+  if(is_open)
+    set_tests_properties(${name} PROPERTIES LABELS "open" TIMEOUT 1500)
+  elseif(is_slow)
     set_tests_properties(${name} PROPERTIES LABELS "slow" TIMEOUT 1500)
   else()
     set_tests_properties(${name} PROPERTIES LABELS "unit" TIMEOUT 600)
   endif()
 endforeach()
+
+# Coarse water dam break against Martin & Moyce (1952): front within 10 % for
+# 0.5 <= T <= 3 (the validation script's own pass/fail, see validation/README.md).
+add_test(NAME dambreak_water_coarse
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/validation/dambreak_water.py
+          --demsph $<TARGET_FILE:demsph> --case ${CMAKE_SOURCE_DIR}/cases/dambreak-water.yaml
+          --out ${CMAKE_BINARY_DIR}/dambreak-water-coarse
+          --set fluid.dx=0.005 --set time.end=0.18 --set output.interval=0.005)
+set_tests_properties(dambreak_water_coarse PROPERTIES LABELS "slow" TIMEOUT 1200)

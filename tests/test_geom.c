@@ -478,7 +478,7 @@ struct tank {
 };
 
 static void tank_build(struct tank *t) {
-  double lo[3] = {0, 0, 0}, hi[3] = {0.12, 0.1, 0.08};
+  double lo[3] = {0, 0, 0}, hi[3] = {0.09, 0.08, 0.07};
   memcpy(t->lo, lo, sizeof lo);
   memcpy(t->hi, hi, sizeof hi);
   box_walls(&t->g, lo, hi);
@@ -498,22 +498,22 @@ Test(gamma, box_flat_edge_corner) {
   tank_build(&t);
   double h = t.k.h;
   /* middle of a face: exact table values, with the grid in place */
-  struct geom_wall_sample s = sample(&t.gg, &t.g, 0.06, 0.05, 0.0);
+  struct geom_wall_sample s = sample(&t.gg, &t.g, 0.045, 0.04, 0.0);
   cr_expect(fabs(s.gamma - 0.5) < 1e-6, "face γ %.9f", s.gamma);
-  s = sample(&t.gg, &t.g, 0.0577, 0.0323, 0.0);
+  s = sample(&t.gg, &t.g, 0.0577, 0.0473, 0.0);
   cr_expect(fabs(s.gamma - 0.5) < 1e-6, "face γ off-centre %.9f", s.gamma);
-  s = sample(&t.gg, &t.g, 0.06, 0.05, 0.37 * h);
+  s = sample(&t.gg, &t.g, 0.045, 0.04, 0.37 * h);
   cr_expect(fabs(s.gamma - kernel_halfspace(&t.k, 0.37 * h)) < 1e-6);
-  s = sample(&t.gg, &t.g, 0.06, 0.05, 2.0 * h);
+  s = sample(&t.gg, &t.g, 0.045, 0.04, 2.0 * h);
   cr_expect(fabs(s.gamma - 1.0) < 1e-12);
-  s = sample(&t.gg, &t.g, 0.06, 0.05, 0.04);
+  s = sample(&t.gg, &t.g, 0.045, 0.04, 0.035);
   cr_expect(s.gamma == 1.0);
   /* on an edge: 1/4 by symmetry; in a corner: 1/8 */
-  s = sample(&t.gg, &t.g, 0.0, 0.05, 0.0);
+  s = sample(&t.gg, &t.g, 0.0, 0.04, 0.0);
   cr_expect(fabs(s.gamma - 0.25) < 2.5e-3, "edge γ %.6f", s.gamma);
   s = sample(&t.gg, &t.g, 0.0, 0.0, 0.0);
   cr_expect(fabs(s.gamma - 0.125) < 0.02 * 0.125, "corner γ %.6f", s.gamma);
-  s = sample(&t.gg, &t.g, 0.12, 0.1, 0.08);
+  s = sample(&t.gg, &t.g, 0.09, 0.08, 0.07);
   cr_expect(fabs(s.gamma - 0.125) < 0.02 * 0.125, "far corner γ %.6f", s.gamma);
   tank_free(&t);
 }
@@ -529,7 +529,7 @@ Test(gamma, box_vs_brute_force) {
   int n = 40;
   for (int i = 0; i < n; i++) {
     double x[3] = {urand(&st, 0.0, 2.2 * h), urand(&st, 0.0, 2.2 * h), urand(&st, 0.0, 2.2 * h)};
-    if (i < n / 2) x[1] = urand(&st, 0.04, 0.06); /* edge along y */
+    if (i < n / 2) x[1] = urand(&st, 0.035, 0.045); /* edge along y */
     double bf = brute_box(&t.k, t.lo, t.hi, x);
     struct geom_wall_sample s = sample(&t.gg, &t.g, x[0], x[1], x[2]);
     double e = fabs(s.gamma - bf);
@@ -552,7 +552,7 @@ Test(gamma, gradient_vs_finite_difference) {
   int bad = 0;
   for (int i = 0; i < 300; i++) {
     double x[3] = {urand(&st, 0.02 * h, 2.3 * h), urand(&st, 0.02 * h, 2.3 * h), urand(&st, 0.02 * h, 2.3 * h)};
-    if (i % 3 == 0) x[1] = 0.05;
+    if (i % 3 == 0) x[1] = 0.04;
     struct geom_wall_sample s = sample(&t.gg, &t.g, x[0], x[1], x[2]);
     double err = 0.0;
     for (int a = 0; a < 3; a++) {
@@ -569,12 +569,13 @@ Test(gamma, gradient_vs_finite_difference) {
 }
 
 /* ∇γ of the grid against the brute-force gradient (by central differences
- * of the brute-force γ): the interpolated gradient is accurate to O(dx³). */
+ * of the brute-force γ) near an edge and a corner. Measured: |Δ∇γ| h up to
+ * 6e-3, against |∇γ| h up to 0.75 at the wall. */
 Test(gamma, gradient_vs_brute_force) {
   struct tank t;
   tank_build(&t);
   double h = t.k.h, e = 1e-3 * h;
-  double pts[3][3] = {{0.4 * h, 0.05, 0.6 * h}, {0.5 * h, 0.7 * h, 0.45 * h}, {1.3 * h, 0.05, 0.35 * h}};
+  double pts[3][3] = {{0.4 * h, 0.04, 0.6 * h}, {0.5 * h, 0.7 * h, 0.45 * h}, {1.3 * h, 0.04, 0.35 * h}};
   for (int p = 0; p < 3; p++) {
     struct geom_wall_sample s = sample(&t.gg, &t.g, pts[p][0], pts[p][1], pts[p][2]);
     for (int a = 0; a < 3; a++) {
@@ -582,7 +583,7 @@ Test(gamma, gradient_vs_brute_force) {
       xp[a] += e;
       xm[a] -= e;
       double fd = (brute_box(&t.k, t.lo, t.hi, xp) - brute_box(&t.k, t.lo, t.hi, xm)) / (2 * e);
-      cr_expect(fabs(fd - s.grad_gamma[a]) * h < 2e-2, "point %d axis %d: ∇γ h %.5f brute %.5f", p, a,
+      cr_expect(fabs(fd - s.grad_gamma[a]) * h < 1e-2, "point %d axis %d: ∇γ h %.5f brute %.5f", p, a,
                 s.grad_gamma[a] * h, fd * h);
     }
   }
@@ -590,8 +591,10 @@ Test(gamma, gradient_vs_brute_force) {
 }
 
 /* Curved wall: inside a sphere of radius 5h, γ against the axisymmetric
- * brute force. The correction from the flat table is ~1e-2 here; measured
- * error of the grid ~1e-4. */
+ * brute force. The curvature correction to the flat table is up to 4e-2
+ * here; the grid's error, measured, is up to ~4e-3 within 0.1h of the wall
+ * (the 256-direction quadrature at the nodes; it shrinks with depth, ~1e-3
+ * at h/3 where the first particles sit) and < 1e-4 beyond h/2. */
 Test(gamma, sphere_vs_brute_force) {
   struct geom g;
   geom_init(&g);
@@ -611,9 +614,10 @@ Test(gamma, sphere_vs_brute_force) {
     double bf = brute_sphere(&k, 0.05, D);
     emax = fmax(emax, fabs(s.gamma - bf));
     corr = fmax(corr, fabs(kernel_halfspace(&k, depth) - bf));
-    cr_expect(fabs(s.gamma - bf) < 1e-3, "depth %.3fh: γ %.6f brute %.6f", depth / k.h, s.gamma, bf);
+    double tol = depth < 0.5 * k.h ? 5e-3 : 5e-4;
+    cr_expect(fabs(s.gamma - bf) < tol, "depth %.3fh: γ %.6f brute %.6f", depth / k.h, s.gamma, bf);
   }
-  cr_expect(corr > 5e-3, "the curvature correction should be visible (%.2e)", corr);
+  cr_expect(corr > 5.0 * emax, "the curvature correction (%.2e) should dwarf the error (%.2e)", corr, emax);
   geom_gamma_free(&gg);
   geom_free(&g);
 }

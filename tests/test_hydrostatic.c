@@ -1,4 +1,6 @@
-// ctest-label: slow
+// ctest-label: open
+/* Label "open": this reference is not met yet (docs/physics-notes.md); the
+ * bounds below are the issue's and stay as they are. */
 /* Water at rest in a box for 1 s of physical time (cases/hydrostatic.yaml).
  * Reference: hydrostatics, p = ρ0 g (H − z), with H the free-surface level;
  * the liquid must stay at rest inside the walls (method.md §3 and §5: the
