@@ -119,6 +119,14 @@ struct geom_gamma {
   struct geom_grid residual;/* ψ = G⁻¹(γ) on a grid (= φ where one flat wall or none is in reach) */
   struct geom_grid residual_grad[3]; /* ∇ψ at the same nodes (cubic Hermite interpolation) */
   size_t n_residual_nodes;  /* nodes where the kernel was integrated (for the log) */
+  /* Wall moment M_ij = ∫_wall (y − x)_i n_j W dS (symmetric; xx yy zz xy xz yz),
+   * which makes the hydrostatic wall pressure exact in edges, corners and
+   * curved walls: ∫_wall p(y) W n dS = p(x) ∇γ + ρ Mᵀg for p(y) = p(x) +
+   * ρ g·(y − x). Flat walls: M = −φ G'(φ) n nᵀ, evaluated at the point; the
+   * grid stores M (sparsely) at integrated nodes and their neighbours. */
+  int32_t *moment_index;    /* per grid node: index into moment[], or -1 */
+  double *moment;           /* 6 values per stored node */
+  size_t n_moment;
   double build_seconds;     /* time spent building (for demsph check) */
 };
 
@@ -136,6 +144,7 @@ struct geom_wall_sample {
   double n[3];
   double gamma;
   double grad_gamma[3];
+  double moment[6];   /* wall moment M (see struct geom_gamma): xx yy zz xy xz yz [1/m] */
   int wall;
 };
 void geom_gamma_sample(const struct geom_gamma *gg, const struct geom *walls, const double x[3],

@@ -48,6 +48,7 @@ struct gamma_ctx {
   double dt;       /* spacing of the radial tables over [0, 2h] */
   double *m, *dm;  /* M(t) = ball mass and M'(t) = 4π t² W */
   double *kk, *dk; /* K(t) = 4π ∫_0^t W' r² dr and K'(t) = 4π t² W' */
+  double *ll, *dl; /* L(t) = 4π ∫_0^t W' r³ dr = 4π t³ W(t) − 3 M(t), and L'(t) = 4π t³ W' */
 };
 
 /* ------------------------------------------------------------ flat table */
@@ -112,6 +113,7 @@ static double gamma_invert(const struct kernel *k, double gamma) {
 struct ray_sum {
   double m; /* Σ M(b) − M(a): the kernel mass on the segments */
   double k; /* Σ K(b) − K(a), K(t) = 4π ∫_0^t W'(r) r² dr */
+  double l; /* Σ L(b) − L(a), L(t) = 4π ∫_0^t W'(r) r³ dr (wall moment) */
 };
 
 /* K(t) = 4π [W(t) t² − 2 ∫_0^t W r dr] by parts, with ∫_0^t W r dr =
@@ -126,16 +128,20 @@ static void radial_tables(struct gamma_ctx *c) {
   const double four_pi = 4.0 * 3.14159265358979323846;
   int n = GAMMA_TABLE_N;
   c->dt = c->k->support / (n - 1);
-  c->m = core_alloc(4 * (size_t)n * sizeof *c->m);
+  c->m = core_alloc(6 * (size_t)n * sizeof *c->m);
   c->dm = c->m + n;
   c->kk = c->m + 2 * n;
   c->dk = c->m + 3 * n;
+  c->ll = c->m + 4 * n;
+  c->dl = c->m + 5 * n;
   for (int i = 0; i < n; i++) {
     double t = i * c->dt;
     c->m[i] = kernel_ball_mass(c->k, t);
     c->dm[i] = four_pi * t * t * kernel_w(c->k, t);
     c->kk[i] = kernel_k(c->k, c->a0, t);
     c->dk[i] = four_pi * t * t * kernel_dw(c->k, t);
+    c->ll[i] = four_pi * t * t * t * kernel_w(c->k, t) - 3.0 * c->m[i];
+    c->dl[i] = four_pi * t * t * t * kernel_dw(c->k, t);
   }
 }
 
@@ -146,16 +152,20 @@ static void add_segment(const struct gamma_ctx *c, double a, double b, struct ra
   if (b >= T) {
     r->m += 1.0;
     r->k += c->kk[n - 1];
+    r->l += c->ll[n - 1];
   } else if (b > 0.0) {
     r->m += hermite_table(c->m, c->dm, n, c->dt, b, &d);
     r->k += hermite_table(c->kk, c->dk, n, c->dt, b, &d);
+    r->l += hermite_table(c->ll, c->dl, n, c->dt, b, &d);
   }
   if (a >= T) {
     r->m -= 1.0;
     r->k -= c->kk[n - 1];
+    r->l -= c->ll[n - 1];
   } else if (a > 0.0) {
     r->m -= hermite_table(c->m, c->dm, n, c->dt, a, &d);
     r->k -= hermite_table(c->kk, c->dk, n, c->dt, a, &d);
+    r->l -= hermite_table(c->ll, c->dl, n, c->dt, a, &d);
   }
 }
 
@@ -222,20 +232,43 @@ static void plane_integrals(const struct gamma_ctx *c, double d, double cn, stru
   else if (cn > 0.0) add_segment(c, fmin(-d / cn, T), T, r);
 }
 
-/* γ and ∇γ at x (φ, ∇φ given) by rays, the flat part's angular error cancelled. */
+/* Wall moment of a single flat wall at signed distance φ with normal n:
+ * M = −φ G'(|φ|) n nᵀ (the wall points lie at −φ n plus tangential offsets,
+ * which cancel). */
+static void moment_flat(const struct kernel *k, double phi, const double n[3], double m[6]) {
+  double s = -phi * kernel_halfspace_deriv(k, fabs(phi));
+  m[0] = s * n[0] * n[0];
+  m[1] = s * n[1] * n[1];
+  m[2] = s * n[2] * n[2];
+  m[3] = s * n[0] * n[1];
+  m[4] = s * n[0] * n[2];
+  m[5] = s * n[1] * n[2];
+}
+
+/* γ, ∇γ and the wall moment at x (φ, ∇φ given) by rays, the flat part's
+ * angular error cancelled. The moment follows from the divergence theorem,
+ * M_ij = −δ_ij γ − ∫_domain (y − x)_i (y − x)_j F(|y − x|) dy, whose radial
+ * part along a ray is L. */
 static double gamma_integrate(const struct gamma_ctx *c, const double x[3], double phi, const double n[3],
-                              double grad[3]) {
-  double sum = 0.0, g[3] = {0.0, 0.0, 0.0};
+                              double grad[3], double moment[6]) {
+  double sum = 0.0, g[3] = {0.0, 0.0, 0.0}, mo[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  static const int pair_i[6] = {0, 1, 2, 0, 0, 1}, pair_j[6] = {0, 1, 2, 1, 2, 2};
   for (int j = 0; j < c->n_dir; j++) {
     const double *s = c->dir + 3 * j;
-    struct ray_sum dom = {0.0, 0.0}, pl = {0.0, 0.0};
+    struct ray_sum dom = {0.0, 0.0, 0.0}, pl = {0.0, 0.0, 0.0};
     ray_integrals(c, x, s, phi, &dom);
     plane_integrals(c, phi, vec3_dot(s, n), &pl);
     sum += dom.m - pl.m;
     for (int i = 0; i < 3; i++) g[i] -= s[i] * (dom.k - pl.k);
+    for (int q = 0; q < 6; q++) {
+      mo[q] -= s[pair_i[q]] * s[pair_j[q]] * (dom.l - pl.l);
+      if (q < 3) mo[q] -= dom.m - pl.m;
+    }
   }
   double a = kernel_halfspace_deriv(c->k, phi);
   for (int i = 0; i < 3; i++) grad[i] = a * n[i] + g[i] / c->n_dir;
+  moment_flat(c->k, phi, n, moment);
+  for (int q = 0; q < 6; q++) moment[q] += mo[q] / c->n_dir;
   return kernel_halfspace(c->k, phi) + sum / c->n_dir;
 }
 
@@ -255,12 +288,14 @@ static double *fibonacci_directions(int n) {
 /* ---------------------------------------------------------------- build */
 
 /* ψ and ∇ψ at one node; returns 1 if the kernel had to be integrated. */
-static int node_psi(const struct gamma_ctx *c, const double x[3], double clamp, double *psi, double gpsi[3]) {
+static int node_psi(const struct gamma_ctx *c, const double x[3], double clamp, double *psi, double gpsi[3],
+                    double moment[6]) {
   double n[3], T = c->k->support;
   double phi = geom_phi(c->walls, x, n, NULL);
   memcpy(gpsi, n, sizeof n);
+  moment_flat(c->k, fmax(-T, fmin(T, phi)), n, moment);
   if (fabs(phi) < T && geom_ball_class(c->walls, x, T, NULL, NULL) == GEOM_BALL_COMPLEX) {
-    double gg[3], gamma = gamma_integrate(c, x, phi, n, gg);
+    double gg[3], gamma = gamma_integrate(c, x, phi, n, gg, moment);
     double p = gamma_invert(c->k, gamma), a = kernel_halfspace_deriv(c->k, p);
     /* where G' is tiny ψ is ill-conditioned, but G(ψ) does not care: keep ∇φ */
     if (a > 1e-3 * c->a0)
@@ -297,8 +332,57 @@ static int grid_shape(const double lo[3], const double hi[3], double pad, double
   return CORE_OK;
 }
 
+static int node_is_complex(const struct gamma_ctx *c, const double x[3]) {
+  double T = c->k->support;
+  return fabs(geom_phi(c->walls, x, NULL, NULL)) < T && geom_ball_class(c->walls, x, T, NULL, NULL) == GEOM_BALL_COMPLEX;
+}
+
+static void node_position(const struct geom_grid *gr, size_t id, double x[3]) {
+  size_t i = id % (size_t)gr->n[0], j = (id / (size_t)gr->n[0]) % (size_t)gr->n[1];
+  size_t k = id / ((size_t)gr->n[0] * (size_t)gr->n[1]);
+  x[0] = gr->lo[0] + (double)i * gr->dx;
+  x[1] = gr->lo[1] + (double)j * gr->dx;
+  x[2] = gr->lo[2] + (double)k * gr->dx;
+}
+
+/* The wall moment is stored at every integrated node and at the nodes next
+ * to one, so that every grid cell touching an edge or a curved wall has all
+ * eight corners stored; other cells use the flat formula at the point. The
+ * indices are assigned in node order: the layout does not depend on threads. */
+static void assign_moment_slots(struct geom_gamma *gg, const struct gamma_ctx *c) {
+  const struct geom_grid *gr = &gg->residual;
+  const int n0 = gr->n[0], n1 = gr->n[1], n2 = gr->n[2];
+  const size_t total = (size_t)n0 * n1 * n2;
+  uint8_t *complex = core_calloc(total, 1);
+#pragma omp parallel for schedule(dynamic)
+  for (size_t id = 0; id < total; id++) {
+    double x[3];
+    node_position(gr, id, x);
+    complex[id] = (uint8_t)node_is_complex(c, x);
+  }
+  gg->moment_index = core_alloc(total * sizeof(int32_t));
+  size_t count = 0;
+  for (size_t id = 0; id < total; id++) {
+    int i = (int)(id % (size_t)n0), j = (int)((id / (size_t)n0) % (size_t)n1), k = (int)(id / ((size_t)n0 * n1));
+    int near = 0;
+    for (int dk = -1; dk <= 1 && !near; dk++)
+      for (int dj = -1; dj <= 1 && !near; dj++)
+        for (int di = -1; di <= 1 && !near; di++) {
+          int a = i + di, b = j + dj, e = k + dk;
+          if (a < 0 || b < 0 || e < 0 || a >= n0 || b >= n1 || e >= n2) continue;
+          near = complex[(size_t)a + (size_t)n0 * ((size_t)b + (size_t)n1 * (size_t)e)];
+        }
+    gg->moment_index[id] = near ? (int32_t)count++ : -1;
+  }
+  free(complex);
+  CORE_ASSERT(count < (size_t)INT32_MAX);
+  gg->n_moment = count;
+  gg->moment = core_alloc((count ? count : 1) * 6 * sizeof(double));
+}
+
 static void fill_grid(struct geom_gamma *gg, const struct gamma_ctx *c) {
   struct geom_grid *gr = &gg->residual;
+  assign_moment_slots(gg, c);
   int n0 = gr->n[0], n1 = gr->n[1], rows = gr->n[1] * gr->n[2];
   double clamp = c->k->support + 2.0 * sqrt(3.0) * gr->dx;
   size_t count = 0;
@@ -307,9 +391,11 @@ static void fill_grid(struct geom_gamma *gg, const struct gamma_ctx *c) {
     int j = r % n1, kk = r / n1;
     for (int i = 0; i < n0; i++) {
       size_t id = (size_t)r * n0 + i;
-      double x[3] = {gr->lo[0] + i * gr->dx, gr->lo[1] + j * gr->dx, gr->lo[2] + kk * gr->dx}, g[3];
-      count += (size_t)node_psi(c, x, clamp, &gr->v[id], g);
+      double x[3] = {gr->lo[0] + i * gr->dx, gr->lo[1] + j * gr->dx, gr->lo[2] + kk * gr->dx}, g[3], m[6];
+      count += (size_t)node_psi(c, x, clamp, &gr->v[id], g, m);
       for (int a = 0; a < 3; a++) gg->residual_grad[a].v[id] = g[a];
+      int32_t slot = gg->moment_index[id];
+      if (slot >= 0) memcpy(gg->moment + 6 * (size_t)slot, m, sizeof m);
     }
   }
   gg->n_residual_nodes = count;
@@ -357,6 +443,11 @@ void geom_gamma_free(struct geom_gamma *gg) {
     geom_grid_free(&gg->residual);
     for (int a = 0; a < 3; a++) geom_grid_free(&gg->residual_grad[a]);
   }
+  free(gg->moment_index);
+  free(gg->moment);
+  gg->moment_index = NULL;
+  gg->moment = NULL;
+  gg->n_moment = 0;
   gg->table = gg->table_deriv = NULL;
   gg->has_residual = 0;
 }
@@ -425,6 +516,21 @@ static double psi_eval(const struct geom_gamma *gg, size_t base, const double f[
   return val;
 }
 
+/* Trilinear wall moment if every corner of the cell is stored, else -1. */
+static int moment_eval(const struct geom_gamma *gg, size_t base, const double f[3], double m[6]) {
+  const struct geom_grid *gr = &gg->residual;
+  size_t st[3] = {1, (size_t)gr->n[0], (size_t)gr->n[0] * gr->n[1]};
+  for (int q = 0; q < 6; q++) m[q] = 0.0;
+  for (int c = 0; c < 8; c++) {
+    size_t id = base + (c & 1) * st[0] + ((c >> 1) & 1) * st[1] + ((c >> 2) & 1) * st[2];
+    int32_t slot = gg->moment_index[id];
+    if (slot < 0) return -1;
+    double w = ((c & 1) ? f[0] : 1.0 - f[0]) * ((c & 2) ? f[1] : 1.0 - f[1]) * ((c & 4) ? f[2] : 1.0 - f[2]);
+    for (int q = 0; q < 6; q++) m[q] += w * gg->moment[6 * (size_t)slot + q];
+  }
+  return 0;
+}
+
 void geom_gamma_sample(const struct geom_gamma *gg, const struct geom *walls, const double x[3],
                        struct geom_wall_sample *out) {
   out->phi = geom_phi(walls, x, out->n, &out->wall);
@@ -432,18 +538,26 @@ void geom_gamma_sample(const struct geom_gamma *gg, const struct geom *walls, co
   if (out->phi >= gg->kern.support + margin) { /* the bulk: no wall within reach */
     out->gamma = 1.0;
     out->grad_gamma[0] = out->grad_gamma[1] = out->grad_gamma[2] = 0.0;
+    for (int q = 0; q < 6; q++) out->moment[q] = 0.0;
     return;
   }
   double psi = out->phi, gpsi[3] = {out->n[0], out->n[1], out->n[2]}, f[3], dg;
   size_t base;
-  if (gg->has_residual && grid_cell(&gg->residual, x, &base, f)) psi = psi_eval(gg, base, f, gpsi);
+  int in_grid = gg->has_residual && grid_cell(&gg->residual, x, &base, f);
+  if (in_grid) psi = psi_eval(gg, base, f, gpsi);
   out->gamma = gamma_flat(gg, psi, &dg);
   for (int i = 0; i < 3; i++) out->grad_gamma[i] = dg * gpsi[i];
+  if (!in_grid || moment_eval(gg, base, f, out->moment) != 0) {
+    const double T = gg->kern.support;
+    moment_flat(&gg->kern, fmax(-T, fmin(T, out->phi)), out->n, out->moment);
+  }
 }
 
 size_t geom_gamma_bytes(const struct geom_gamma *gg) {
   size_t b = sizeof *gg + 2 * (size_t)gg->n_table * sizeof(double);
   if (gg->has_residual)
-    b += 4 * (size_t)gg->residual.n[0] * (size_t)gg->residual.n[1] * (size_t)gg->residual.n[2] * sizeof(double);
+    b += 4 * (size_t)gg->residual.n[0] * (size_t)gg->residual.n[1] * (size_t)gg->residual.n[2] * sizeof(double) +
+         (size_t)gg->residual.n[0] * (size_t)gg->residual.n[1] * (size_t)gg->residual.n[2] * sizeof(int32_t) +
+         gg->n_moment * 6 * sizeof(double);
   return b;
 }

@@ -12,7 +12,7 @@ static void f64_slots(struct part_fluid *p, double **slot[PART_FLUID_N_F64]) {
   double **list[PART_FLUID_N_F64] = {
       &p->x,    &p->y,    &p->z,         &p->vx,        &p->vy,   &p->vz,        &p->wx,
       &p->wy,   &p->wz,   &p->ax,        &p->ay,        &p->az,   &p->mass,      &p->dens,
-      &p->dens_eval,      &p->dens_rate, &p->pres,      &p->pres_wall,           &p->gamma,
+      &p->dens_eval,      &p->dens_rate, &p->pres,      &p->wsx,  &p->wsy, &p->wsz, &p->gamma,
       &p->ggx,  &p->ggy,  &p->ggz,       &p->phi,       &p->nx,   &p->ny,        &p->nz};
   memcpy(slot, list, sizeof list);
 }

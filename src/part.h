@@ -25,7 +25,7 @@ struct part_fluid {
   double *dens_eval;       /* mixture density at which forces are evaluated [kg/m^3] */
   double *dens_rate;       /* dn/dt [kg/m^3/s] */
   double *pres;            /* pressure [Pa] */
-  double *pres_wall;       /* pressure extrapolated to the nearest wall point [Pa] */
+  double *wsx, *wsy, *wsz; /* hydrostatic wall support Mᵀg: ∫_wall p W n dS = p ∇γ + ρ Mᵀg [1/s^2] */
   double *gamma;           /* wall kernel fraction γ [-] */
   double *ggx, *ggy, *ggz; /* ∇γ [1/m] */
   double *phi;             /* distance to the nearest wall [m] */
@@ -36,7 +36,7 @@ struct part_fluid {
 
 /* Number of per-particle arrays of each type (for the memory estimate and for
  * permuting every array in one place). */
-#define PART_FLUID_N_F64 26
+#define PART_FLUID_N_F64 28
 #define PART_FLUID_BYTES (PART_FLUID_N_F64 * 8 + 4 + 8)
 
 void part_fluid_init(struct part_fluid *p);

@@ -231,7 +231,7 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
   if ((rc = nbr_grid_init(&s->grid, s->domain_lo, s->domain_hi, s->sph.kern.support, err))) return rc;
 
   struct part_fluid *p = &s->fluid;
-  sph_sample_walls(&s->gamma, &cfg->walls, p);
+  sph_sample_walls(&s->sph, &s->gamma, &cfg->walls, p);
   long bad = nbr_sort_fluid(&s->grid, p);
   CORE_ASSERT(bad < 0); /* lattice points lie inside the domain by construction */
   evaluate(s);
@@ -287,7 +287,7 @@ int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
     p->y[a] += dt * p->vy[a];
     p->z[a] += dt * p->vz[a];
   }
-  sph_sample_walls(&s->gamma, &s->cfg->walls, p);
+  sph_sample_walls(&s->sph, &s->gamma, &s->cfg->walls, p);
   long outside = -1;
   s->wall_clamps += sph_wall_guard(&s->sph, &s->gamma, &s->cfg->walls, p, &outside);
   if (outside >= 0) {

@@ -5,21 +5,33 @@
 
 #include "sph_iact.h"
 
-void sph_sample_walls(const struct geom_gamma *gg, const struct geom *walls, struct part_fluid *p) {
+/* Stores one wall sample in particle a; Mᵀg is the hydrostatic part of the
+ * wall pressure seen through the kernel (struct geom_gamma). */
+static void store_wall_sample(const struct sph_params *prm, struct part_fluid *p, size_t a,
+                              const struct geom_wall_sample *s) {
+  const double *g = prm->gravity, *m = s->moment; /* xx yy zz xy xz yz */
+  p->phi[a] = s->phi;
+  p->nx[a] = s->n[0];
+  p->ny[a] = s->n[1];
+  p->nz[a] = s->n[2];
+  p->gamma[a] = s->gamma;
+  p->ggx[a] = s->grad_gamma[0];
+  p->ggy[a] = s->grad_gamma[1];
+  p->ggz[a] = s->grad_gamma[2];
+  p->wsx[a] = m[0] * g[0] + m[3] * g[1] + m[4] * g[2];
+  p->wsy[a] = m[3] * g[0] + m[1] * g[1] + m[5] * g[2];
+  p->wsz[a] = m[4] * g[0] + m[5] * g[1] + m[2] * g[2];
+}
+
+void sph_sample_walls(const struct sph_params *prm, const struct geom_gamma *gg, const struct geom *walls,
+                      struct part_fluid *p) {
   const size_t n = p->n_local;
 #pragma omp parallel for schedule(static)
   for (size_t a = 0; a < n; a++) {
     const double x[3] = {p->x[a], p->y[a], p->z[a]};
     struct geom_wall_sample s;
     geom_gamma_sample(gg, walls, x, &s);
-    p->phi[a] = s.phi;
-    p->nx[a] = s.n[0];
-    p->ny[a] = s.n[1];
-    p->nz[a] = s.n[2];
-    p->gamma[a] = s.gamma;
-    p->ggx[a] = s.grad_gamma[0];
-    p->ggy[a] = s.grad_gamma[1];
-    p->ggz[a] = s.grad_gamma[2];
+    store_wall_sample(prm, p, a, &s);
   }
 }
 
@@ -61,14 +73,7 @@ size_t sph_wall_guard(const struct sph_params *prm, const struct geom_gamma *gg,
     const double x[3] = {p->x[a], p->y[a], p->z[a]};
     struct geom_wall_sample s;
     geom_gamma_sample(gg, walls, x, &s);
-    p->phi[a] = s.phi;
-    p->nx[a] = s.n[0];
-    p->ny[a] = s.n[1];
-    p->nz[a] = s.n[2];
-    p->gamma[a] = s.gamma;
-    p->ggx[a] = s.grad_gamma[0];
-    p->ggy[a] = s.grad_gamma[1];
-    p->ggz[a] = s.grad_gamma[2];
+    store_wall_sample(prm, p, a, &s);
     clamped++;
   }
   *outside = first_out < n ? (long)first_out : -1;
@@ -95,17 +100,8 @@ double sph_eos_density(const struct sph_params *prm, double p) {
 
 void sph_pressure(const struct sph_params *prm, struct part_fluid *p) {
   const size_t n = p->n_local;
-  const double *g = prm->gravity;
 #pragma omp parallel for schedule(static)
-  for (size_t a = 0; a < n; a++) {
-    const double rho = p->dens_eval[a];
-    const double pa = sph_eos_pressure(prm, rho);
-    p->pres[a] = pa;
-    /* hydrostatic extrapolation to the nearest wall point (method.md §3):
-     * p_w = p_a − ρ_a φ_a n·(g − a_wall), static walls */
-    const double n_dot_g = p->nx[a] * g[0] + p->ny[a] * g[1] + p->nz[a] * g[2];
-    p->pres_wall[a] = pa - rho * p->phi[a] * n_dot_g;
-  }
+  for (size_t a = 0; a < n; a++) p->pres[a] = sph_eos_pressure(prm, p->dens_eval[a]);
 }
 
 void sph_density_summation(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p) {
@@ -144,18 +140,21 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
   const double rho = p->dens_eval[a];
   const double gg[3] = {p->ggx[a], p->ggy[a], p->ggz[a]};
   const double w[3] = {p->wx[a], p->wy[a], p->wz[a]};
-  /* boundary correction of the pressure term (Ferrand et al. 2013 form):
-   * ε (p_a + p_w,a)/(γ_a n_a) ∇γ_a with ε = 1. Known weakness: on a lattice
-   * the pair sum's zero-order part misses the continuum ∇γ by 4-18 % in the
-   * first two layers (docs/physics-notes.md), a spurious force of order g at
-   * the floor of a 0.1 m column. Taking the wall term's magnitude from the
-   * discrete sum instead removes that error but also the wall's restoring
-   * force, and particles then drift into the walls. */
-  const double wall_p = (p->pres[a] + p->pres_wall[a]) * inv_gamma / rho;
+  /* boundary term of the pressure (Ferrand et al. 2013 form, method.md §3):
+   * (1/(γρ)) ∫_wall (p_a + p_w(y)) W n dS with the wall pressure extrapolated
+   * hydrostatically to every wall point y, p_w(y) = p_a + ρ g·(y − x_a):
+   * = (2 p_a ∇γ + ρ Mᵀg)/(γρ). On a flat wall Mᵀg = −φ (n·g) ∇γ, i.e.
+   * p_w = p_a − ρ φ n·g at the nearest wall point; in edges and corners the
+   * moment M sees every wall (a single nearest-wall extrapolation there left
+   * the floor layer of an edge without its ρgφ support: −3 m/s²).
+   * Known weakness: on a lattice the pair sum's zero-order part misses the
+   * continuum ∇γ by 4-18 % in the first two layers (docs/physics-notes.md). */
+  const double wall_p = 2.0 * p->pres[a] * inv_gamma / rho;
+  const double ws[3] = {p->wsx[a] * inv_gamma, p->wsy[a] * inv_gamma, p->wsz[a] * inv_gamma};
   const double grad_len = sqrt(vec3_dot(gg, gg));
-  double acc[3] = {inv_gamma * s->ax + wall_p * gg[0] + prm->gravity[0],
-                   inv_gamma * s->ay + wall_p * gg[1] + prm->gravity[1],
-                   inv_gamma * s->az + wall_p * gg[2] + prm->gravity[2]};
+  double acc[3] = {inv_gamma * s->ax + wall_p * gg[0] + ws[0] + prm->gravity[0],
+                   inv_gamma * s->ay + wall_p * gg[1] + ws[1] + prm->gravity[1],
+                   inv_gamma * s->az + wall_p * gg[2] + ws[2] + prm->gravity[2]};
   if (prm->no_slip && grad_len > 0.0) {
     /* no-slip wall shear: τ_w = μ u_t / d spread over the kernel's share of the
      * wall surface, |∇γ|, and normalised like the bulk terms by 1/γ */
@@ -184,11 +183,17 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
  * result depends only on its neighbour list, never on the thread count. */
 #define SPH_LANES 8
 #define SPH_BUF 256 /* multiple of SPH_LANES */
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#define SPH_AVX512 1
+#else
+#define SPH_AVX512 0
+#endif
 
 struct sph_hits {
-  double dx[SPH_BUF], dy[SPH_BUF], dz[SPH_BUF], r2[SPH_BUF], f[SPH_BUF];
+  double dx[SPH_BUF + 8], dy[SPH_BUF + 8], dz[SPH_BUF + 8], r2[SPH_BUF + 8], f[SPH_BUF];
   double mb[SPH_BUF], rhob[SPH_BUF], xpb[SPH_BUF], wxb[SPH_BUF], wyb[SPH_BUF], wzb[SPH_BUF];
-  uint32_t idx[SPH_BUF + 1];
+  uint32_t idx[SPH_BUF + 8];
 };
 
 struct sph_lanes {
@@ -282,8 +287,39 @@ void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct p
       int nn = 0;
       size_t m = 0;
       const double *restrict px = p->x, *restrict py = p->y, *restrict pz = p->z;
-      for (int st = 0; st < 9; st++)
-        for (uint32_t b = begin[st]; b < end[st]; b++) {
+      for (int st = 0; st < 9; st++) {
+        uint32_t b = begin[st];
+#if SPH_AVX512
+        /* 8 candidates at a time: same arithmetic as the scalar filter, the
+         * hits compacted in order with a register compress */
+        const __m512d vxa = _mm512_set1_pd(self.x), vya = _mm512_set1_pd(self.y), vza = _mm512_set1_pd(self.z);
+        const __m512d vs2 = _mm512_set1_pd(supp2);
+        const __m256i va = _mm256_set1_epi32((int)a), step = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        for (; b < end[st]; b += 8) {
+          const uint32_t left = end[st] - b;
+          const __mmask8 live = left >= 8 ? (__mmask8)0xff : (__mmask8)((1u << left) - 1u);
+          const __m512d dx = _mm512_sub_pd(vxa, _mm512_maskz_loadu_pd(live, px + b));
+          const __m512d dy = _mm512_sub_pd(vya, _mm512_maskz_loadu_pd(live, py + b));
+          const __m512d dz = _mm512_sub_pd(vza, _mm512_maskz_loadu_pd(live, pz + b));
+          const __m512d r2 =
+              _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+          const __m256i vb = _mm256_add_epi32(_mm256_set1_epi32((int)b), step);
+          const __mmask8 hit = (__mmask8)(_mm512_mask_cmp_pd_mask(live, r2, vs2, _CMP_LT_OQ) &
+                                          _mm256_cmpneq_epi32_mask(vb, va));
+          _mm512_storeu_pd(hits.dx + m, _mm512_maskz_compress_pd(hit, dx));
+          _mm512_storeu_pd(hits.dy + m, _mm512_maskz_compress_pd(hit, dy));
+          _mm512_storeu_pd(hits.dz + m, _mm512_maskz_compress_pd(hit, dz));
+          _mm512_storeu_pd(hits.r2 + m, _mm512_maskz_compress_pd(hit, r2));
+          _mm256_storeu_si256((__m256i *)(void *)(hits.idx + m), _mm256_maskz_compress_epi32(hit, vb));
+          m += (size_t)__builtin_popcount((unsigned)hit);
+          if (m > SPH_BUF - 8) {
+            sph_flush(kern, &k, &self, p, xp, &hits, m, &L);
+            nn += (int)m;
+            m = 0;
+          }
+        }
+#endif
+        for (; b < end[st]; b++) {
           const double dx = self.x - px[b], dy = self.y - py[b], dz = self.z - pz[b];
           const double r2 = dx * dx + dy * dy + dz * dz;
           hits.dx[m] = dx;
@@ -298,6 +334,7 @@ void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct p
             m = 0;
           }
         }
+      }
       if (m) sph_flush(kern, &k, &self, p, xp, &hits, m, &L);
       nn += (int)m;
       const struct sph_iact_sums s = {lane_sum(L.ax), lane_sum(L.ay), lane_sum(L.az), lane_sum(L.div),

@@ -30,8 +30,10 @@ struct sph_params {
   double guard;          /* last-line wall guard distance [m] */
 };
 
-/* Wall distance, normal, γ and ∇γ of owned particles from the walls' γ field. */
-void sph_sample_walls(const struct geom_gamma *gg, const struct geom *walls, struct part_fluid *p);
+/* Wall distance, normal, γ, ∇γ and the hydrostatic wall support Mᵀg of owned
+ * particles from the walls' γ field. */
+void sph_sample_walls(const struct sph_params *prm, const struct geom_gamma *gg, const struct geom *walls,
+                      struct part_fluid *p);
 
 /* Last-line wall guard (method.md §5): owned particles closer than
  * prm->guard to a wall are put back at that distance and lose their
@@ -46,7 +48,7 @@ double sph_eos_pressure(const struct sph_params *prm, double rho);
 /* Density at which the Tait pressure equals p (inverse of sph_eos_pressure). */
 double sph_eos_density(const struct sph_params *prm, double p);
 
-/* Pressure and extrapolated wall pressure of owned particles from dens_eval. */
+/* Pressure of owned particles from dens_eval. */
 void sph_pressure(const struct sph_params *prm, struct part_fluid *p);
 
 /* Density by summation into dens_eval (option): n_a = (1/γ_a) Σ_b m_b W_ab. */

@@ -11,6 +11,7 @@ fluid:
   viscosity: 1.0e-3
   dx: 0.005
   sound_speed: 20
+  gamma_grid_dx: -1      # flat walls far away: the table is exact, no grid needed
   artificial_viscosity: 0.1
   regions:
     - shape: {box: {min: [-0.04, -0.02, -0.02], max: [0.0, 0.02, 0.02]}}
