@@ -5,17 +5,18 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-jobs="$(nproc)"
+# Tests run one at a time: each already uses every core through OpenMP, and
+# oversubscribed OpenMP barriers cost more than they save.
 
 echo "== build (Release, -Werror)"
 bash scripts/build.sh build
 echo "== tests"
 # Tests labelled "open" check a reference the code does not meet yet; they are
 # listed in docs/physics-notes.md and run with: ctest --test-dir build -L open
-ctest --test-dir build --output-on-failure -j"$jobs" -LE open
+ctest --test-dir build --output-on-failure -j1 -LE open
 
 echo "== build (AddressSanitizer + UBSan, -Werror)"
 bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEMSPH_SANITIZE=ON
 echo "== unit tests under sanitizers"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -L unit -j"$jobs"
+  ctest --test-dir build-asan --output-on-failure -L unit -j1
