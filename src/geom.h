@@ -116,17 +116,33 @@ struct geom_gamma {
   double *table;            /* γ_flat at table nodes */
   double *table_deriv;      /* dγ_flat/dφ at table nodes */
   int has_residual;         /* 0: flat-wall table only */
-  struct geom_grid residual;/* ψ = G⁻¹(γ) on a grid (= φ where one flat wall or none is in reach) */
-  struct geom_grid residual_grad[3]; /* ∇ψ at the same nodes (cubic Hermite interpolation) */
-  size_t n_residual_nodes;  /* nodes where the kernel was integrated (for the log) */
+  /* The grid: nodes at spacing grid_dx over the padded box. ψ, ∇ψ and the
+   * wall moment M (below) are stored only at "slot" nodes: the corners of
+   * every cell that touches a node where the ball within 2h is not a half
+   * space (an edge, a corner or a curved wall: those nodes are integrated;
+   * the other corners hold the flat values ψ = φ, ∇ψ = ∇φ) and has no corner
+   * deep outside (φ <= −2 grid_dx: no point of such a cell has φ > −0.26
+   * grid_dx). A cell with a corner not stored uses the flat formulas at the
+   * point: ψ = φ, ∇ψ = ∇φ, M = M_flat(φ).
+   * Slots are found through bricks of 4×4×4 nodes: a 64-bit mask of the
+   * stored nodes per brick (bit = local x + 4 y + 16 z) and the slot of the
+   * brick's first stored node; slots are numbered brick by brick (x fastest)
+   * and in local bit order within a brick, independent of the threads. */
+  double grid_lo[3];        /* position of node (0,0,0) [m] */
+  double grid_dx;           /* node spacing [m] */
+  int grid_n[3];            /* nodes per axis */
+  int brick_n[3];           /* bricks per axis: ceil(grid_n / 4) */
+  uint64_t *brick_mask;     /* per brick: stored nodes */
+  int32_t *brick_slot;      /* per brick: slot of its first stored node */
+  size_t n_slot;            /* stored nodes */
+  double *slot_psi;         /* ψ = G⁻¹(γ) per slot (= φ, clamped, where not integrated) */
+  float *slot_data;         /* 9 per slot: ∇ψ (3; cubic Hermite interpolation), then M (6) */
+  size_t n_residual_nodes;  /* stored nodes where the kernel was integrated (for the log) */
   /* Wall moment M_ij = ∫_wall (y − x)_i n_j W dS (symmetric; xx yy zz xy xz yz),
    * which makes the hydrostatic wall pressure exact in edges, corners and
    * curved walls: ∫_wall p(y) W n dS = p(x) ∇γ + ρ Mᵀg for p(y) = p(x) +
    * ρ g·(y − x). Flat walls: M = −φ G'(φ) n nᵀ, evaluated at the point; the
-   * grid stores M (sparsely) at integrated nodes and their neighbours. */
-  int32_t *moment_index;    /* per grid node: index into moment[], or -1 */
-  double *moment;           /* 6 values per stored node */
-  size_t n_moment;
+   * slots store M, interpolated trilinearly. */
   double build_seconds;     /* time spent building (for demsph check) */
 };
 

@@ -16,7 +16,13 @@
  * misses by ~2e-2; cubic Hermite from node values and gradients by ~1e-3.
  *
  * Nodes are integrated only where the kernel ball is not provably a half
- * space (geom_ball_class); elsewhere ψ = φ. The integral at a node: rays in
+ * space (geom_ball_class); elsewhere ψ = φ. Only the corners of the cells
+ * that touch such a node (and are not deep outside) are stored: ψ, ∇ψ and
+ * the wall moment in one slot each, found through 4³-node bricks with a bit
+ * mask (see struct geom_gamma). A cell with all eight corners stored is
+ * interpolated; any other cell sees one flat wall or none (or lies outside)
+ * and gets the flat formulas at the point, exact there. ∇ψ and M
+ * are stored as float (relative error 6e-8), ψ as double. The integral at a node: rays in
  * N spherical-Fibonacci directions; along each, the inside segments [a, b]
  * within 2h contribute M(b) − M(a) to γ (M the kernel's ball mass) and
  * −s (K(b) − K(a)) to ∇γ (K(t) = 4π ∫_0^t W'(r) r² dr). The same directions
@@ -287,14 +293,15 @@ static double *fibonacci_directions(int n) {
 
 /* ---------------------------------------------------------------- build */
 
-/* ψ and ∇ψ at one node; returns 1 if the kernel had to be integrated. */
-static int node_psi(const struct gamma_ctx *c, const double x[3], double clamp, double *psi, double gpsi[3],
-                    double moment[6]) {
+/* ψ, ∇ψ and M at one node (cplx: bit 0 of node_flags); returns 1 if the kernel
+ * was integrated. */
+static int node_psi(const struct gamma_ctx *c, const double x[3], int cplx, double clamp, double *psi,
+                    double gpsi[3], double moment[6]) {
   double n[3], T = c->k->support;
   double phi = geom_phi(c->walls, x, n, NULL);
   memcpy(gpsi, n, sizeof n);
   moment_flat(c->k, fmax(-T, fmin(T, phi)), n, moment);
-  if (fabs(phi) < T && geom_ball_class(c->walls, x, T, NULL, NULL) == GEOM_BALL_COMPLEX) {
+  if (cplx) {
     double gg[3], gamma = gamma_integrate(c, x, phi, n, gg, moment);
     double p = gamma_invert(c->k, gamma), a = kernel_halfspace_deriv(c->k, p);
     /* where G' is tiny ψ is ill-conditioned, but G(ψ) does not care: keep ∇φ */
@@ -332,72 +339,124 @@ static int grid_shape(const double lo[3], const double hi[3], double pad, double
   return CORE_OK;
 }
 
-static int node_is_complex(const struct gamma_ctx *c, const double x[3]) {
-  double T = c->k->support;
-  return fabs(geom_phi(c->walls, x, NULL, NULL)) < T && geom_ball_class(c->walls, x, T, NULL, NULL) == GEOM_BALL_COMPLEX;
+/* Per node: bit 0 the kernel must be integrated (the ball within 2h is not
+ * provably a half space), bit 1 the node lies deep outside (φ <= −2 dx). */
+static uint8_t node_flags(const struct gamma_ctx *c, const double x[3], double dx) {
+  double T = c->k->support, phi = geom_phi(c->walls, x, NULL, NULL);
+  int cplx = fabs(phi) < T && geom_ball_class(c->walls, x, T, NULL, NULL) == GEOM_BALL_COMPLEX;
+  return (uint8_t)(cplx | (phi <= -2.0 * dx ? 2 : 0));
 }
 
-static void node_position(const struct geom_grid *gr, size_t id, double x[3]) {
-  size_t i = id % (size_t)gr->n[0], j = (id / (size_t)gr->n[0]) % (size_t)gr->n[1];
-  size_t k = id / ((size_t)gr->n[0] * (size_t)gr->n[1]);
-  x[0] = gr->lo[0] + (double)i * gr->dx;
-  x[1] = gr->lo[1] + (double)j * gr->dx;
-  x[2] = gr->lo[2] + (double)k * gr->dx;
+#define BRICK 4 /* nodes per brick and axis: 4³ = 64 bits of mask */
+
+static int popcount64(uint64_t v) {
+  v = v - ((v >> 1) & 0x5555555555555555ull);
+  v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+  v = (v + (v >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return (int)((v * 0x0101010101010101ull) >> 56);
 }
 
-/* The wall moment is stored at every integrated node and at the nodes next
- * to one, so that every grid cell touching an edge or a curved wall has all
- * eight corners stored; other cells use the flat formula at the point. The
- * indices are assigned in node order: the layout does not depend on threads. */
-static void assign_moment_slots(struct geom_gamma *gg, const struct gamma_ctx *c) {
-  const struct geom_grid *gr = &gg->residual;
-  const int n0 = gr->n[0], n1 = gr->n[1], n2 = gr->n[2];
-  const size_t total = (size_t)n0 * n1 * n2;
-  uint8_t *complex = core_calloc(total, 1);
+/* Slot of node (i, j, k), or -1 if it is not stored. */
+static int32_t node_slot(const struct geom_gamma *gg, int i, int j, int k) {
+  size_t b = (size_t)(i / BRICK) + (size_t)gg->brick_n[0] * ((size_t)(j / BRICK) + (size_t)gg->brick_n[1] * (size_t)(k / BRICK));
+  int bit = i % BRICK + BRICK * (j % BRICK) + BRICK * BRICK * (k % BRICK);
+  uint64_t m = gg->brick_mask[b];
+  if (!((m >> bit) & 1u)) return -1;
+  return gg->brick_slot[b] + popcount64(m & ((UINT64_C(1) << bit) - 1u));
+}
+
+/* Marks the stored nodes, brick by brick, and numbers the slots. A cell is
+ * "needed" if a corner is integrated and no corner lies deep outside: φ is
+ * 1-Lipschitz, so a cell with a corner at φ <= −2 dx holds no point with
+ * φ > −(2 − √3) dx, and particles live at φ > 0 (the wall guard); such cells
+ * take the flat formulas. The corners of every needed cell are stored.
+ * Returns the node flags (for fill_grid). The numbering does not depend on
+ * the threads. */
+static uint8_t *assign_slots(struct geom_gamma *gg, const struct gamma_ctx *c) {
+  const int n0 = gg->grid_n[0], n1 = gg->grid_n[1], n2 = gg->grid_n[2];
+  const size_t total = (size_t)n0 * n1 * n2, s1 = (size_t)n0, s2 = (size_t)n0 * n1;
+  uint8_t *flag = core_calloc(total, 1), *need = core_calloc(total, 1); /* need: per cell, by its lowest corner */
 #pragma omp parallel for schedule(dynamic)
   for (size_t id = 0; id < total; id++) {
-    double x[3];
-    node_position(gr, id, x);
-    complex[id] = (uint8_t)node_is_complex(c, x);
+    size_t i = id % s1, j = (id / s1) % (size_t)n1, k = id / s2;
+    double x[3] = {gg->grid_lo[0] + (double)i * gg->grid_dx, gg->grid_lo[1] + (double)j * gg->grid_dx,
+                   gg->grid_lo[2] + (double)k * gg->grid_dx};
+    flag[id] = node_flags(c, x, gg->grid_dx);
   }
-  gg->moment_index = core_alloc(total * sizeof(int32_t));
-  size_t count = 0;
+#pragma omp parallel for schedule(static)
   for (size_t id = 0; id < total; id++) {
-    int i = (int)(id % (size_t)n0), j = (int)((id / (size_t)n0) % (size_t)n1), k = (int)(id / ((size_t)n0 * n1));
-    int near = 0;
-    for (int dk = -1; dk <= 1 && !near; dk++)
-      for (int dj = -1; dj <= 1 && !near; dj++)
-        for (int di = -1; di <= 1 && !near; di++) {
-          int a = i + di, b = j + dj, e = k + dk;
-          if (a < 0 || b < 0 || e < 0 || a >= n0 || b >= n1 || e >= n2) continue;
-          near = complex[(size_t)a + (size_t)n0 * ((size_t)b + (size_t)n1 * (size_t)e)];
-        }
-    gg->moment_index[id] = near ? (int32_t)count++ : -1;
+    size_t i = id % s1, j = (id / s1) % (size_t)n1, k = id / s2;
+    if (i + 1 >= (size_t)n0 || j + 1 >= (size_t)n1 || k + 1 >= (size_t)n2) continue;
+    int any = 0, out = 0;
+    for (int q = 0; q < 8; q++) {
+      uint8_t f = flag[id + (size_t)(q & 1) + ((q >> 1) & 1) * s1 + ((q >> 2) & 1) * s2];
+      any |= f & 1;
+      out |= f & 2;
+    }
+    need[id] = (uint8_t)(any && !out);
   }
-  free(complex);
-  CORE_ASSERT(count < (size_t)INT32_MAX);
-  gg->n_moment = count;
-  gg->moment = core_alloc((count ? count : 1) * 6 * sizeof(double));
+  for (int a = 0; a < 3; a++) gg->brick_n[a] = (gg->grid_n[a] + BRICK - 1) / BRICK;
+  const size_t nb = (size_t)gg->brick_n[0] * gg->brick_n[1] * gg->brick_n[2];
+  gg->brick_mask = core_calloc(nb, sizeof *gg->brick_mask);
+  gg->brick_slot = core_calloc(nb, sizeof *gg->brick_slot);
+#pragma omp parallel for schedule(dynamic)
+  for (size_t b = 0; b < nb; b++) {
+    int bi = (int)(b % (size_t)gg->brick_n[0]), bj = (int)((b / (size_t)gg->brick_n[0]) % (size_t)gg->brick_n[1]);
+    int bk = (int)(b / ((size_t)gg->brick_n[0] * gg->brick_n[1]));
+    uint64_t mask = 0;
+    for (int bit = 0; bit < BRICK * BRICK * BRICK; bit++) {
+      int i = bi * BRICK + bit % BRICK, j = bj * BRICK + (bit / BRICK) % BRICK, k = bk * BRICK + bit / (BRICK * BRICK);
+      if (i >= n0 || j >= n1 || k >= n2) continue;
+      int near = 0; /* a corner of a needed cell: cells (i−1..i, j−1..j, k−1..k) */
+      for (int q = 0; q < 8 && !near; q++) {
+        int p = i - (q & 1), r = j - ((q >> 1) & 1), t = k - ((q >> 2) & 1);
+        if (p < 0 || r < 0 || t < 0) continue;
+        near = need[(size_t)p + s1 * (size_t)r + s2 * (size_t)t];
+      }
+      if (near) mask |= UINT64_C(1) << bit;
+    }
+    gg->brick_mask[b] = mask;
+  }
+  size_t count = 0;
+  for (size_t b = 0; b < nb; b++) {
+    CORE_ASSERT(count < (size_t)INT32_MAX - 64);
+    gg->brick_slot[b] = (int32_t)count;
+    count += (size_t)popcount64(gg->brick_mask[b]);
+  }
+  free(need);
+  gg->n_slot = count;
+  gg->slot_psi = core_alloc((count ? count : 1) * sizeof *gg->slot_psi);
+  gg->slot_data = core_alloc((count ? count : 1) * 9 * sizeof *gg->slot_data);
+  return flag;
 }
 
 static void fill_grid(struct geom_gamma *gg, const struct gamma_ctx *c) {
-  struct geom_grid *gr = &gg->residual;
-  assign_moment_slots(gg, c);
-  int n0 = gr->n[0], n1 = gr->n[1], rows = gr->n[1] * gr->n[2];
-  double clamp = c->k->support + 2.0 * sqrt(3.0) * gr->dx;
+  uint8_t *cplx = assign_slots(gg, c);
+  const int n0 = gg->grid_n[0], n1 = gg->grid_n[1];
+  const size_t nb = (size_t)gg->brick_n[0] * gg->brick_n[1] * gg->brick_n[2];
+  double clamp = c->k->support + 2.0 * sqrt(3.0) * gg->grid_dx;
   size_t count = 0;
 #pragma omp parallel for schedule(dynamic) reduction(+ : count)
-  for (int r = 0; r < rows; r++) {
-    int j = r % n1, kk = r / n1;
-    for (int i = 0; i < n0; i++) {
-      size_t id = (size_t)r * n0 + i;
-      double x[3] = {gr->lo[0] + i * gr->dx, gr->lo[1] + j * gr->dx, gr->lo[2] + kk * gr->dx}, g[3], m[6];
-      count += (size_t)node_psi(c, x, clamp, &gr->v[id], g, m);
-      for (int a = 0; a < 3; a++) gg->residual_grad[a].v[id] = g[a];
-      int32_t slot = gg->moment_index[id];
-      if (slot >= 0) memcpy(gg->moment + 6 * (size_t)slot, m, sizeof m);
+  for (size_t b = 0; b < nb; b++) {
+    uint64_t mask = gg->brick_mask[b];
+    if (!mask) continue;
+    int bi = (int)(b % (size_t)gg->brick_n[0]), bj = (int)((b / (size_t)gg->brick_n[0]) % (size_t)gg->brick_n[1]);
+    int bk = (int)(b / ((size_t)gg->brick_n[0] * gg->brick_n[1]));
+    size_t slot = (size_t)gg->brick_slot[b];
+    for (int bit = 0; bit < BRICK * BRICK * BRICK; bit++) {
+      if (!((mask >> bit) & 1u)) continue;
+      int i = bi * BRICK + bit % BRICK, j = bj * BRICK + (bit / BRICK) % BRICK, k = bk * BRICK + bit / (BRICK * BRICK);
+      size_t id = (size_t)i + (size_t)n0 * ((size_t)j + (size_t)n1 * (size_t)k);
+      double x[3] = {gg->grid_lo[0] + i * gg->grid_dx, gg->grid_lo[1] + j * gg->grid_dx,
+                     gg->grid_lo[2] + k * gg->grid_dx}, g[3], m[6];
+      count += (size_t)node_psi(c, x, cplx[id] & 1, clamp, &gg->slot_psi[slot], g, m);
+      float *d = gg->slot_data + 9 * slot;
+      for (int a = 0; a < 3; a++) d[a] = (float)g[a];
+      for (int q = 0; q < 6; q++) d[3 + q] = (float)m[q];
+      slot++;
     }
   }
+  free(cplx);
   gg->n_residual_nodes = count;
 }
 
@@ -415,8 +474,9 @@ int geom_gamma_build(struct geom_gamma *gg, const struct geom *walls, const stru
       geom_gamma_free(gg);
       return rc;
     }
-    geom_grid_alloc(&gg->residual, glo, grid_dx, n);
-    for (int a = 0; a < 3; a++) geom_grid_alloc(&gg->residual_grad[a], glo, grid_dx, n);
+    memcpy(gg->grid_lo, glo, sizeof glo);
+    memcpy(gg->grid_n, n, sizeof n);
+    gg->grid_dx = grid_dx;
     gg->has_residual = 1;
     struct gamma_ctx c;
     memset(&c, 0, sizeof c);
@@ -439,34 +499,42 @@ int geom_gamma_build(struct geom_gamma *gg, const struct geom *walls, const stru
 void geom_gamma_free(struct geom_gamma *gg) {
   free(gg->table);
   free(gg->table_deriv);
-  if (gg->has_residual) {
-    geom_grid_free(&gg->residual);
-    for (int a = 0; a < 3; a++) geom_grid_free(&gg->residual_grad[a]);
-  }
-  free(gg->moment_index);
-  free(gg->moment);
-  gg->moment_index = NULL;
-  gg->moment = NULL;
-  gg->n_moment = 0;
+  free(gg->brick_mask);
+  free(gg->brick_slot);
+  free(gg->slot_psi);
+  free(gg->slot_data);
+  gg->brick_mask = NULL;
+  gg->brick_slot = NULL;
+  gg->slot_psi = NULL;
+  gg->slot_data = NULL;
+  gg->n_slot = 0;
   gg->table = gg->table_deriv = NULL;
   gg->has_residual = 0;
 }
 
 /* --------------------------------------------------------------- sample */
 
-/* Cell of x and the fractions in it; 0 if x is outside the grid. */
-static int grid_cell(const struct geom_grid *gr, const double x[3], size_t *base, double f[3]) {
-  size_t stride = 1, b = 0;
+/* Cell of x (its lowest corner) and the fractions in it; 0 if x is outside
+ * the grid. */
+static int grid_cell(const struct geom_gamma *gg, const double x[3], int cell[3], double f[3]) {
   for (int a = 0; a < 3; a++) {
-    double s = (x[a] - gr->lo[a]) / gr->dx;
-    if (!(s >= 0.0 && s <= gr->n[a] - 1)) return 0;
+    double s = (x[a] - gg->grid_lo[a]) / gg->grid_dx;
+    if (!(s >= 0.0 && s <= gg->grid_n[a] - 1)) return 0;
     int i = (int)s;
-    if (i > gr->n[a] - 2) i = gr->n[a] - 2;
+    if (i > gg->grid_n[a] - 2) i = gg->grid_n[a] - 2;
     f[a] = s - i;
-    b += (size_t)i * stride;
-    stride *= (size_t)gr->n[a];
+    cell[a] = i;
   }
-  *base = b;
+  return 1;
+}
+
+/* The slots of the cell's eight corners (corner c at offset (c & 1, c >> 1 &
+ * 1, c >> 2 & 1)); 0 if any corner is not stored. */
+static int cell_slots(const struct geom_gamma *gg, const int cell[3], int32_t slot[8]) {
+  for (int c = 0; c < 8; c++) {
+    slot[c] = node_slot(gg, cell[0] + (c & 1), cell[1] + ((c >> 1) & 1), cell[2] + ((c >> 2) & 1));
+    if (slot[c] < 0) return 0;
+  }
   return 1;
 }
 
@@ -481,14 +549,13 @@ static double hermite_corr(double u, double alpha, double beta, double *du) {
 /* ψ and ∇ψ: trilinear plus, along each axis, the cubic Hermite correction
  * of the cell's four edges in that direction, blended bilinearly across the
  * other two. Exact for all cubic polynomials; continuous across cells. */
-static double psi_eval(const struct geom_gamma *gg, size_t base, const double f[3], double grad[3]) {
-  const struct geom_grid *gr = &gg->residual;
-  size_t st[3] = {1, (size_t)gr->n[0], (size_t)gr->n[0] * gr->n[1]};
+static double psi_eval(const struct geom_gamma *gg, const int32_t slot[8], const double f[3], double grad[3]) {
+  const double dx = gg->grid_dx;
   double v[8], g[8][3], dt[3] = {0.0, 0.0, 0.0}, val = 0.0;
   for (int c = 0; c < 8; c++) {
-    size_t id = base + (c & 1) * st[0] + ((c >> 1) & 1) * st[1] + ((c >> 2) & 1) * st[2];
-    v[c] = gr->v[id];
-    for (int a = 0; a < 3; a++) g[c][a] = gg->residual_grad[a].v[id] * gr->dx;
+    const float *d = gg->slot_data + 9 * (size_t)slot[c];
+    v[c] = gg->slot_psi[slot[c]];
+    for (int a = 0; a < 3; a++) g[c][a] = (double)d[a] * dx;
     double w[3];
     for (int a = 0; a < 3; a++) w[a] = (c >> a) & 1 ? f[a] : 1.0 - f[a];
     double sg[3];
@@ -512,29 +579,24 @@ static double psi_eval(const struct geom_gamma *gg, size_t base, const double f[
       dt[e] += wb * (be ? 1.0 : -1.0) * corr;
     }
   }
-  for (int a = 0; a < 3; a++) grad[a] = dt[a] / gr->dx;
+  for (int a = 0; a < 3; a++) grad[a] = dt[a] / dx;
   return val;
 }
 
-/* Trilinear wall moment if every corner of the cell is stored, else -1. */
-static int moment_eval(const struct geom_gamma *gg, size_t base, const double f[3], double m[6]) {
-  const struct geom_grid *gr = &gg->residual;
-  size_t st[3] = {1, (size_t)gr->n[0], (size_t)gr->n[0] * gr->n[1]};
+/* Trilinear wall moment from the eight corners' slots. */
+static void moment_eval(const struct geom_gamma *gg, const int32_t slot[8], const double f[3], double m[6]) {
   for (int q = 0; q < 6; q++) m[q] = 0.0;
   for (int c = 0; c < 8; c++) {
-    size_t id = base + (c & 1) * st[0] + ((c >> 1) & 1) * st[1] + ((c >> 2) & 1) * st[2];
-    int32_t slot = gg->moment_index[id];
-    if (slot < 0) return -1;
+    const float *d = gg->slot_data + 9 * (size_t)slot[c] + 3;
     double w = ((c & 1) ? f[0] : 1.0 - f[0]) * ((c & 2) ? f[1] : 1.0 - f[1]) * ((c & 4) ? f[2] : 1.0 - f[2]);
-    for (int q = 0; q < 6; q++) m[q] += w * gg->moment[6 * (size_t)slot + q];
+    for (int q = 0; q < 6; q++) m[q] += w * (double)d[q];
   }
-  return 0;
 }
 
 void geom_gamma_sample(const struct geom_gamma *gg, const struct geom *walls, const double x[3],
                        struct geom_wall_sample *out) {
   out->phi = geom_phi(walls, x, out->n, &out->wall);
-  double margin = gg->has_residual ? 1.7320508075688772 * gg->residual.dx : 0.0;
+  double margin = gg->has_residual ? 1.7320508075688772 * gg->grid_dx : 0.0;
   if (out->phi >= gg->kern.support + margin) { /* the bulk: no wall within reach */
     out->gamma = 1.0;
     out->grad_gamma[0] = out->grad_gamma[1] = out->grad_gamma[2] = 0.0;
@@ -542,12 +604,17 @@ void geom_gamma_sample(const struct geom_gamma *gg, const struct geom *walls, co
     return;
   }
   double psi = out->phi, gpsi[3] = {out->n[0], out->n[1], out->n[2]}, f[3], dg;
-  size_t base;
-  int in_grid = gg->has_residual && grid_cell(&gg->residual, x, &base, f);
-  if (in_grid) psi = psi_eval(gg, base, f, gpsi);
+  int cell[3];
+  int32_t slot[8];
+  /* the grid only where the cell touches an integrated node; elsewhere the
+   * flat formulas at the point are exact */
+  int stored = gg->has_residual && grid_cell(gg, x, cell, f) && cell_slots(gg, cell, slot);
+  if (stored) psi = psi_eval(gg, slot, f, gpsi);
   out->gamma = gamma_flat(gg, psi, &dg);
   for (int i = 0; i < 3; i++) out->grad_gamma[i] = dg * gpsi[i];
-  if (!in_grid || moment_eval(gg, base, f, out->moment) != 0) {
+  if (stored) {
+    moment_eval(gg, slot, f, out->moment);
+  } else {
     const double T = gg->kern.support;
     moment_flat(&gg->kern, fmax(-T, fmin(T, out->phi)), out->n, out->moment);
   }
@@ -556,8 +623,8 @@ void geom_gamma_sample(const struct geom_gamma *gg, const struct geom *walls, co
 size_t geom_gamma_bytes(const struct geom_gamma *gg) {
   size_t b = sizeof *gg + 2 * (size_t)gg->n_table * sizeof(double);
   if (gg->has_residual)
-    b += 4 * (size_t)gg->residual.n[0] * (size_t)gg->residual.n[1] * (size_t)gg->residual.n[2] * sizeof(double) +
-         (size_t)gg->residual.n[0] * (size_t)gg->residual.n[1] * (size_t)gg->residual.n[2] * sizeof(int32_t) +
-         gg->n_moment * 6 * sizeof(double);
+    b += (size_t)gg->brick_n[0] * (size_t)gg->brick_n[1] * (size_t)gg->brick_n[2] *
+             (sizeof *gg->brick_mask + sizeof *gg->brick_slot) +
+         gg->n_slot * (sizeof *gg->slot_psi + 9 * sizeof *gg->slot_data);
   return b;
 }

@@ -91,9 +91,12 @@ long nbr_sort_fluid(struct nbr_grid *g, struct part_fluid *p) {
   start[0] = 0;
   if (!sorted) {
     part_fluid_permute(p, g->perm, g->scratch);
-    /* keys in the new order, for callers that want a particle's cell */
-    for (size_t c = 0; c < g->n_cell; c++)
-      for (uint32_t i = start[c]; i < start[c + 1]; i++) g->key[i] = (uint32_t)c;
+    /* keys in the new order (O(n), not O(cells): sparse domains have many
+     * empty cells), through the scratch that the permutation is done with */
+    uint32_t *tmp = (uint32_t *)(void *)g->scratch;
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) tmp[i] = g->key[g->perm[i]];
+    memcpy(g->key, tmp, n * sizeof(uint32_t));
   }
   return -1;
 }

@@ -504,6 +504,11 @@ Test(gamma, box_flat_edge_corner) {
   cr_expect(fabs(s.gamma - 0.5) < 1e-6, "face γ off-centre %.9f", s.gamma);
   s = sample(&t.gg, &t.g, 0.045, 0.04, 0.37 * h);
   cr_expect(fabs(s.gamma - kernel_halfspace(&t.k, 0.37 * h)) < 1e-6);
+  /* away from edges no cell corner is stored: the flat formulas at the
+   * point, exact to table precision (as without a grid) */
+  cr_expect(fabs(s.gamma - kernel_halfspace(&t.k, 0.37 * h)) < 1e-12, "face γ %.15f", s.gamma);
+  cr_expect(fabs(s.grad_gamma[2] - kernel_halfspace_deriv(&t.k, 0.37 * h)) < 1e-9 / h);
+  cr_expect(fabs(s.moment[2] + 0.37 * h * kernel_halfspace_deriv(&t.k, 0.37 * h)) < 1e-12 && s.moment[0] == 0.0);
   s = sample(&t.gg, &t.g, 0.045, 0.04, 2.0 * h);
   cr_expect(fabs(s.gamma - 1.0) < 1e-12);
   s = sample(&t.gg, &t.g, 0.045, 0.04, 0.035);
@@ -625,8 +630,10 @@ Test(gamma, sphere_vs_brute_force) {
 Test(gamma, bytes_and_errors) {
   struct tank t;
   tank_build(&t);
-  size_t n = (size_t)t.gg.residual.n[0] * t.gg.residual.n[1] * t.gg.residual.n[2];
-  cr_expect(geom_gamma_bytes(&t.gg) >= 4 * n * sizeof(double));
+  size_t n = (size_t)t.gg.grid_n[0] * t.gg.grid_n[1] * t.gg.grid_n[2];
+  /* sparse: the integrated nodes and their neighbours, not the whole box */
+  cr_expect(t.gg.n_slot >= t.gg.n_residual_nodes && t.gg.n_slot < n, "%zu slots of %zu nodes", t.gg.n_slot, n);
+  cr_expect(geom_gamma_bytes(&t.gg) >= t.gg.n_slot * (sizeof(double) + 9 * sizeof(float)));
   cr_expect(t.gg.build_seconds >= 0.0);
   struct geom_gamma gg;
   struct core_err err;

@@ -5,7 +5,7 @@ gravity: [0, 0, 0]
 walls:
   - name: far-box
     shape:
-      box: {min: [-1, -1, -1], max: [1, 1, 1]}
+      box: {min: [-0.2, -0.2, -0.2], max: [0.2, 0.2, 0.2]}
 fluid:
   density: 1000
   viscosity: 1.0e-3
