@@ -80,7 +80,7 @@ struct config_output {
   int front_axis;      /* 0,1,2 = x,y,z (default x) */
   int front_sign;      /* +1 or -1 (default +1): "front: +x" */
   int front_min_neighbours; /* default 4 */
-  double walls_dx;     /* surface resolution of walls.vtp [m]; 0 = Δx/2 (default) */
+  double walls_dx;     /* surface resolution of walls.vtp [m]; 0 = 2 Δx (default) */
   double log_interval; /* wall seconds between log lines when not on a terminal; default 10 */
 };
 

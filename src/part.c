@@ -39,6 +39,16 @@ void part_fluid_reserve(struct part_fluid *p, size_t cap) {
   p->cap = cap;
 }
 
+void part_fluid_fit(struct part_fluid *p) {
+  if (p->cap == p->n || p->n == 0) return;
+  double **slot[PART_FLUID_N_F64];
+  f64_slots(p, slot);
+  for (int k = 0; k < PART_FLUID_N_F64; k++) *slot[k] = core_realloc(*slot[k], p->n * sizeof(double));
+  p->n_nbr = core_realloc(p->n_nbr, p->n * sizeof(int32_t));
+  p->id = core_realloc(p->id, p->n * sizeof(int64_t));
+  p->cap = p->n;
+}
+
 void part_fluid_free(struct part_fluid *p) {
   double *a[PART_FLUID_N_F64];
   part_fluid_f64_arrays(p, a);

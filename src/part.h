@@ -42,6 +42,9 @@ struct part_fluid {
 void part_fluid_init(struct part_fluid *p);
 void part_fluid_reserve(struct part_fluid *p, size_t cap);
 void part_fluid_free(struct part_fluid *p);
+/* Releases the capacity beyond n (after filling: the store then holds exactly
+ * what the run needs). */
+void part_fluid_fit(struct part_fluid *p);
 /* Pointers to every double array in a fixed order (PART_FLUID_N_F64 of them). */
 void part_fluid_f64_arrays(struct part_fluid *p, double **arrays);
 

@@ -54,15 +54,22 @@ static int region_box(const struct config_case *cfg, int r, const double dlo[3],
 
 /* Upper bound of the memory the case needs, before anything is allocated, so
  * that an absurd Δx is refused with the estimate instead of attempted. */
-static int check_memory(const struct config_case *cfg, const double dlo[3], const double dhi[3],
-                        double h, struct core_err *err) {
+/* Upper bound of the lattice points of all regions (their boxes clipped to the domain). */
+static double lattice_bound(const struct config_case *cfg, const double dlo[3], const double dhi[3]) {
   const double dx = cfg->fluid.dx;
   double n_part = 0.0;
   for (int r = 0; r < cfg->fluid.regions.n_obj; r++) {
     double lo[3], hi[3];
     if (region_box(cfg, r, dlo, dhi, lo, hi) != 0) continue;
-    n_part += ((hi[0] - lo[0]) / dx) * ((hi[1] - lo[1]) / dx) * ((hi[2] - lo[2]) / dx);
+    n_part += (floor((hi[0] - lo[0]) / dx + 1e-9) + 1) * (floor((hi[1] - lo[1]) / dx + 1e-9) + 1) *
+              (floor((hi[2] - lo[2]) / dx + 1e-9) + 1);
   }
+  return n_part;
+}
+
+static int check_memory(const struct config_case *cfg, const double dlo[3], const double dhi[3],
+                        double h, struct core_err *err) {
+  const double n_part = lattice_bound(cfg, dlo, dhi);
   const double vol = (dhi[0] - dlo[0] + 4 * h) * (dhi[1] - dlo[1] + 4 * h) * (dhi[2] - dlo[2] + 4 * h);
   const double gdx = cfg->fluid.gamma_grid_dx > 0 ? cfg->fluid.gamma_grid_dx : 0.5 * h;
   const double n_cell = vol / (8 * h * h * h);
@@ -217,12 +224,16 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
   set_params(s);
   const double h = s->sph.kern.h;
   if ((rc = check_memory(cfg, s->domain_lo, s->domain_hi, h, err))) return rc;
+  /* one allocation of the upper bound, trimmed after the fill: no doubling
+   * growth, whose transient copy would set the run's peak memory */
+  part_fluid_reserve(&s->fluid, (size_t)lattice_bound(cfg, s->domain_lo, s->domain_hi));
   size_t *starts = core_alloc((size_t)(cfg->fluid.regions.n_obj + 1) * sizeof(size_t));
   rc = fill_liquid(s, starts, err);
   if (!rc) rc = choose_sound_speed(s, err);
   if (!rc) set_initial_density(s, starts);
   free(starts);
   if (rc) return rc;
+  part_fluid_fit(&s->fluid);
 
   const double gdx = cfg->fluid.gamma_grid_dx == 0.0 ? 0.5 * h : cfg->fluid.gamma_grid_dx;
   if ((rc = geom_gamma_build(&s->gamma, &cfg->walls, &s->sph.kern, gdx > 0 ? gdx : 0.0, s->domain_lo,

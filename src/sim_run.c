@@ -44,7 +44,9 @@ static void path_join(char *out, size_t len, const char *dir, const char *name) 
 
 static int write_walls(const struct sim *s, struct run_out *o, struct core_err *err) {
   const struct config_case *cfg = s->cfg;
-  const double dx = cfg->output.walls_dx > 0 ? cfg->output.walls_dx : 0.5 * cfg->fluid.dx;
+  /* 2Δx by default: flat walls come out exact at any spacing, and a finer
+   * surface of a large container would dominate the run's peak memory */
+  const double dx = cfg->output.walls_dx > 0 ? cfg->output.walls_dx : 2.0 * cfg->fluid.dx;
   double lo[3], hi[3];
   for (int d = 0; d < 3; d++) {
     lo[d] = s->domain_lo[d] - 2 * dx;
