@@ -282,18 +282,27 @@ static long first_broken(const struct part_fluid *p) {
   return first < n ? (long)first : -1;
 }
 
-int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
-  struct part_fluid *p = &s->fluid;
+/* Half kick of velocity and density over `half` seconds. */
+static void kick(struct part_fluid *p, double half) {
   const size_t n = p->n_local;
-  const double dt = fmin(s->dt, dt_cap), half = 0.5 * dt;
-  char why[400];
-  /* kick (half step) and drift */
 #pragma omp parallel for schedule(static)
   for (size_t a = 0; a < n; a++) {
     p->vx[a] += half * p->ax[a];
     p->vy[a] += half * p->ay[a];
     p->vz[a] += half * p->az[a];
     p->dens[a] += half * p->dens_rate[a];
+  }
+}
+
+int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
+  struct part_fluid *p = &s->fluid;
+  const size_t n = p->n_local;
+  const double dt = fmin(s->dt, dt_cap), half = 0.5 * dt;
+  char why[400];
+  /* kick (half step) and drift */
+  kick(p, half);
+#pragma omp parallel for schedule(static)
+  for (size_t a = 0; a < n; a++) {
     p->x[a] += dt * p->vx[a];
     p->y[a] += dt * p->vy[a];
     p->z[a] += dt * p->vz[a];
@@ -323,14 +332,7 @@ int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
     p->dens_eval[a] = p->dens[a] + half * p->dens_rate[a];
   }
   evaluate(s);
-  /* second half kick */
-#pragma omp parallel for schedule(static)
-  for (size_t a = 0; a < n; a++) {
-    p->vx[a] += half * p->ax[a];
-    p->vy[a] += half * p->ay[a];
-    p->vz[a] += half * p->az[a];
-    p->dens[a] += half * p->dens_rate[a];
-  }
+  kick(p, half); /* second half kick */
   s->t += dt;
   s->step++;
   long broken = first_broken(p);

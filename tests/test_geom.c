@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "quadrature.h"
+
 #include "geom.h"
 
 #define TEST_PI 3.14159265358979323846 /* M_PI is not ISO C */
@@ -341,27 +343,6 @@ Test(geom, ball_class) {
 }
 
 /* ---------------------------------------------------------------- γ */
-
-/* Gauss–Legendre nodes and weights on [-1, 1]. */
-static void gauss_legendre(int n, double *x, double *w) {
-  for (int i = 0; i < n; i++) {
-    double z = cos(TEST_PI * (i + 0.75) / (n + 0.5)), dp = 1.0;
-    for (int it = 0; it < 100; it++) {
-      double p0 = 1.0, p1 = z;
-      for (int k = 2; k <= n; k++) {
-        double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
-        p0 = p1;
-        p1 = p2;
-      }
-      dp = n * (z * p1 - p0) / (z * z - 1.0);
-      double dz = p1 / dp;
-      z -= dz;
-      if (fabs(dz) < 1e-16) break;
-    }
-    x[i] = z;
-    w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
-  }
-}
 
 /* Brute force γ for an axis-aligned box: composite 6-point Gauss–Legendre
  * over box ∩ (support cube), panels <= h/6: the support sphere is the only

@@ -10,31 +10,11 @@
 #include <math.h>
 
 #include "kernel.h"
+#include "quadrature.h"
 
 #define TEST_PI 3.14159265358979323846 /* M_PI is not ISO C */
 
 static const enum kernel_kind kinds[2] = {KERNEL_WENDLAND_C2, KERNEL_CUBIC_SPLINE};
-
-/* Gauss–Legendre nodes and weights on [-1, 1] (Newton on P_n). */
-static void gauss_legendre(int n, double *x, double *w) {
-  for (int i = 0; i < n; i++) {
-    double z = cos(TEST_PI * (i + 0.75) / (n + 0.5)), dp = 1.0;
-    for (int it = 0; it < 100; it++) {
-      double p0 = 1.0, p1 = z;
-      for (int k = 2; k <= n; k++) {
-        double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
-        p0 = p1;
-        p1 = p2;
-      }
-      dp = n * (z * p1 - p0) / (z * z - 1.0);
-      double dz = p1 / dp;
-      z -= dz;
-      if (fabs(dz) < 1e-16) break;
-    }
-    x[i] = z;
-    w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
-  }
-}
 
 /* ∫W dV and ∫∇W dV by a composite 6-point Gauss–Legendre tensor rule on a
  * cube of 32³ panels around a kernel centred off the panel grid, so that the
