@@ -117,3 +117,24 @@ Test(cli, one_and_two_threads_give_identical_output, .timeout = 600) {
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
   cr_assert_eq(system(cmd), 0);
 }
+
+/* A run driven unstable (sound speed far too low for the flow) stops with exit
+ * status 3, names step, time, particle and cause, and leaves its last state. */
+Test(cli, unstable_run_exits_3_with_the_last_state) {
+  char dir[64], out[8192], cmd[1024], path[256];
+  tmpdir(dir, sizeof dir);
+  snprintf(cmd, sizeof cmd,
+           DEMSPH_BINARY " run " SRC "/cases/dambreak-water.yaml -o %s/run --set fluid.dx=0.006 "
+                         "--set fluid.sound_speed=0.3 --set time.cfl=1 --set time.force_factor=1",
+           dir);
+  cr_assert_eq(run_cmd(cmd, out, sizeof out), 3, "%s", out);
+  cr_assert(strstr(out, "demsph: run went unstable at step ") != NULL, "%s", out);
+  cr_assert(strstr(out, "particle id ") != NULL, "%s", out);
+  cr_assert(strstr(out, "crossed a wall") != NULL || strstr(out, "non-finite") != NULL ||
+                strstr(out, "left the domain") != NULL || strstr(out, "time step collapsed") != NULL,
+            "%s", out);
+  snprintf(path, sizeof path, "%s/run/fluid_000001.vtp", dir);
+  cr_assert(exists(path), "the last state must be written (%s)", path);
+  snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+  cr_assert_eq(system(cmd), 0);
+}
