@@ -177,7 +177,7 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
 /* The force sweep in two passes per particle: a branch-free filter that
  * compacts the neighbours (in the strips' order) into a small buffer with
  * their pair data, then a lane loop over the buffer that gcc vectorises. The
- * pair terms are those of sph_iact_force, bit for bit; the sums over
+ * pair terms are those of sph_iact_terms (sph_iact.h); the sums over
  * neighbours are kept as SPH_LANES partial sums (neighbour j of the list goes
  * to lane j % SPH_LANES) added in a fixed order at the end, so a particle's
  * result depends only on its neighbour list, never on the thread count. */

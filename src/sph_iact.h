@@ -27,46 +27,9 @@ struct sph_iact_consts {
 };
 
 /* One neighbour b at squared distance r2 (> 0, inside the support) with
- * kernel factor f = W'(r)/r: accumulate every pair term. */
-static inline void sph_iact_force(const struct sph_iact_consts *k, const struct sph_iact_self *a,
-                                  struct sph_iact_sums *s, double dx, double dy, double dz, double r2,
-                                  double f, double mb, double rhob, double xpb, double wxb, double wyb,
-                                  double wzb) {
-  const double ux = a->wx - wxb, uy = a->wy - wyb, uz = a->wz - wzb;
-  const double u_dot_x = ux * dx + uy * dy + uz * dz;
-  const double mf = mb * f;
-  /* continuity: m_b (u_a − u_b)·∇W, ∇_a W = f (x_a − x_b) */
-  s->div += mf * u_dot_x;
-  const double inv_rhob = 1.0 / rhob;
-  /* pressure, variational pair form: −m_b (X_a + X_b) ∇W (exactly antisymmetric) */
-  double coef_x = -mf * (a->xp + xpb);
-
-  const double inv_r2e = 1.0 / (r2 + k->eta2);
-  /* Monaghan artificial viscosity on approaching pairs only */
-  if (u_dot_x < 0.0) {
-    const double pi_ab = -k->alpha_c0_h * u_dot_x * inv_r2e * 2.0 / (a->rho + rhob);
-    coef_x -= mf * pi_ab;
-  }
-  /* Morris laminar viscosity: m_b (μ_a+μ_b)/(ρ_a ρ_b) (x·∇W)/(r²+η²) (u_a − u_b) */
-  const double coef_u = mf * k->two_mu * r2 * inv_r2e * inv_rhob / a->rho;
-  s->ax += coef_x * dx + coef_u * ux;
-  s->ay += coef_x * dy + coef_u * uy;
-  s->az += coef_x * dz + coef_u * uz;
-  /* δ-SPH (Molteni & Colagrossi 2009) with the hydrostatic part removed
-   * (Fourtakas et al. 2019). ρ^H_b − ρ^H_a is expanded to second order in
-   * q = g·(x_b − x_a) about particle a, so that the curvature of the Tait
-   * hydrostatic profile does not diffuse mass (a first-order version drifts
-   * the pressure by several per cent of ρgH per second). */
-  const double q = -(k->gx * dx + k->gy * dy + k->gz * dz);
-  const double rho_h = q * (a->hydro_k1 + 0.5 * a->hydro_k2 * q);
-  s->diff += mb * inv_rhob * (rhob - a->rho - rho_h) * f;
-  s->nn += 1;
-}
-
-/* Lane form of sph_iact_force for the vectorised sweep: the same terms with
- * the same operand order, the branch replaced by a select, so that every
- * pair's contributions are bit-identical to sph_iact_force's. The caller
- * keeps one partial sum per lane; *d receives the five contributions. */
+ * kernel factor f = W'(r)/r: every pair term, branch-free (the artificial
+ * viscosity's condition is a select) so that the lane loop vectorises. The
+ * caller keeps one partial sum per lane. */
 struct sph_iact_terms {
   double ax, ay, az, div, diff;
 };
