@@ -73,8 +73,13 @@ static int check_memory(const struct config_case *cfg, const double dlo[3], cons
   const double vol = (dhi[0] - dlo[0] + 4 * h) * (dhi[1] - dlo[1] + 4 * h) * (dhi[2] - dlo[2] + 4 * h);
   const double gdx = cfg->fluid.gamma_grid_dx > 0 ? cfg->fluid.gamma_grid_dx : 0.5 * h;
   const double n_cell = vol / (8 * h * h * h);
+  /* γ grid: brick masks over the whole box (~0.2 B/node) plus 44 B per stored
+   * node, at most those within 4h of the box's faces (geom_gamma.c) */
+  const double lx = dhi[0] - dlo[0] + 4 * h, ly = dhi[1] - dlo[1] + 4 * h, lz = dhi[2] - dlo[2] + 4 * h;
+  const double shell = fmin(vol, 2.0 * (lx * ly + ly * lz + lx * lz) * 4.0 * h);
   const double n_gamma = cfg->fluid.gamma_grid_dx < 0 ? 0.0 : vol / (gdx * gdx * gdx);
-  const double bytes = n_part * (PART_FLUID_BYTES + 16) + n_cell * 4 + n_gamma * 8;
+  const double gamma_bytes = cfg->fluid.gamma_grid_dx < 0 ? 0.0 : 0.2 * n_gamma + 44.0 * shell / (gdx * gdx * gdx);
+  const double bytes = n_part * (PART_FLUID_BYTES + 16) + n_cell * 4 + gamma_bytes;
   const double avail = (double)sysconf(_SC_PHYS_PAGES) * (double)sysconf(_SC_PAGE_SIZE);
   if (avail > 0 && bytes > 0.8 * avail)
     return core_fail(err, CORE_ERR_MEMORY,

@@ -138,3 +138,13 @@ Test(cli, unstable_run_exits_3_with_the_last_state) {
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
   cr_assert_eq(system(cmd), 0);
 }
+
+/* A case that would need absurd memory is refused before anything is
+ * allocated, with the estimate (exit status 5). */
+Test(cli, absurd_resolution_is_refused_with_the_estimate) {
+  char out[4096];
+  int rc = run_cmd(DEMSPH_BINARY " check " SRC "/cases/dambreak-water.yaml --set fluid.dx=0.00002", out, sizeof out);
+  cr_assert_eq(rc, 5, "%s", out);
+  cr_assert(strstr(out, "fluid.dx: the case needs about ") != NULL, "%s", out);
+  cr_assert(strstr(out, "use a larger fluid.dx") != NULL, "%s", out);
+}
