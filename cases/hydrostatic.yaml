@@ -19,6 +19,7 @@ fluid:
 
 time:
   end: 1.0
+  settle: 0.3            # s before t = 0: the lattice relaxes to its walls' discrete equilibrium
 
 output:
   interval: 0.05

@@ -72,6 +72,8 @@ struct config_time {
   double dt_max;      /* upper bound on dt [s]; 0 = none (default) */
   double dt_min;      /* floor: a dt below it stops the run as unstable; default 1e-9 */
   int64_t max_steps;  /* stop after this many steps; 0 = no limit (default) */
+  double settle;      /* settling stage before t = 0 [s]: damped, then restarted at rest; 0 = none */
+  double settle_damping; /* velocity damping time of the settling stage [s]; 0 = settle/10 */
 };
 
 struct config_output {

@@ -71,6 +71,8 @@ static const struct config_field time_rows[] = {
     NUM("dt_max", T, dt_max, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
     NUM("dt_min", T, dt_min, 0, 1e-9, BOUND_OPEN, 0, INF, BOUND_NONE),
     INT("max_steps", FIELD_INT64, T, max_steps, 0, 0),
+    NUM("settle", T, settle, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
+    NUM("settle_damping", T, settle_damping, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
 };
 #undef T
 

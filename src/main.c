@@ -127,6 +127,9 @@ static void print_check(const struct sim *s) {
          s->dt_limits[SIM_DT_VISCOUS]);
   printf("run           to t = %g s: about %.0f steps, output every %g s\n", c->time.end, c->time.end / s->dt,
          c->output.interval);
+  if (c->time.settle > 0.0)
+    printf("settling      %g s before t = 0, velocities damped with tau = %g s\n", c->time.settle,
+           c->time.settle_damping > 0 ? c->time.settle_damping : 0.1 * c->time.settle);
   printf("gamma grid    %zu residual nodes, built in %.2f s\n", s->gamma.n_residual_nodes, s->gamma.build_seconds);
   printf("memory        %.1f MB (%d bytes per liquid particle + grids)\n", (double)sim_bytes(s) / 1e6,
          PART_FLUID_BYTES);
@@ -154,6 +157,13 @@ static int cmd_run(const struct cli_args *a, struct config_case *c, struct sim *
   if (rc) {
     fprintf(stderr, "demsph: %s\n", err.msg);
     return rc;
+  }
+  if (c->time.settle > 0.0) {
+    fprintf(stderr, "demsph: settling for %g s before t = 0...\n", c->time.settle);
+    if ((rc = sim_settle(s, &err))) {
+      fprintf(stderr, "demsph: %s\n", err.msg);
+      return rc;
+    }
   }
   struct progress pr = {isatty(STDERR_FILENO), core_time(), c->output.log_interval, core_time()};
   struct sim_observer obs = {on_step, &pr, stderr};

@@ -218,6 +218,45 @@ double sim_dt_from_limits(struct sim *s) {
   return dt;
 }
 
+/* Settling stage (time.settle): the case runs with its velocities damped,
+ * v ← v/(1 + dt/τ) after every step, so that the liquid finds the discrete
+ * equilibrium of its walls; then time restarts at 0 with the liquid at rest
+ * where it settled. Counters restart too: what t = 0 sees is the settled state. */
+int sim_settle(struct sim *s, struct core_err *err) {
+  const struct config_time *tc = &s->cfg->time;
+  if (!(tc->settle > 0.0)) return CORE_OK;
+  const double tau = tc->settle_damping > 0.0 ? tc->settle_damping : 0.1 * tc->settle;
+  struct part_fluid *p = &s->fluid;
+  struct sim_failure fail;
+  while (s->t < tc->settle * (1.0 - 1e-12)) {
+    if (sim_step(s, tc->settle - s->t, &fail) != CORE_OK)
+      return core_fail(err, CORE_ERR_UNSTABLE,
+                       "%s: time.settle: the settling stage went unstable at t = %.6g s (particle %lld: %s)",
+                       s->cfg->path, fail.time, (long long)fail.id, fail.cause);
+    const double damp = 1.0 / (1.0 + s->dt / tau);
+    for (size_t a = 0; a < p->n_local; a++) {
+      p->vx[a] *= damp;
+      p->vy[a] *= damp;
+      p->vz[a] *= damp;
+    }
+  }
+  s->settle_steps = s->step;
+  s->settle_clamps = s->wall_clamps;
+  memset(p->vx, 0, p->n_local * sizeof(double));
+  memset(p->vy, 0, p->n_local * sizeof(double));
+  memset(p->vz, 0, p->n_local * sizeof(double));
+  memcpy(p->wx, p->vx, p->n_local * sizeof(double));
+  memcpy(p->wy, p->vy, p->n_local * sizeof(double));
+  memcpy(p->wz, p->vz, p->n_local * sizeof(double));
+  memcpy(p->dens_eval, p->dens, p->n_local * sizeof(double));
+  s->t = 0.0;
+  s->step = 0;
+  s->wall_clamps = 0;
+  evaluate(s);
+  sim_dt_from_limits(s);
+  return CORE_OK;
+}
+
 int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err) {
   memset(s, 0, sizeof *s);
   s->cfg = cfg;

@@ -40,12 +40,19 @@ struct sim {
   uint64_t wall_clamps;     /* clamps since the start */
   uint64_t lost;            /* particles lost (a run stops at the first) */
   struct sph_extremes ext;  /* from the last force sweep */
+  int64_t settle_steps;     /* steps of the settling stage before t = 0 */
+  uint64_t settle_clamps;   /* wall clamps during the settling stage */
 };
 
 /* Builds the state from a validated case: walls, γ, liquid on its lattice with
  * hydrostatic density, c0, the neighbour grid, and the forces at t = 0. */
 int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err);
 void sim_free(struct sim *s);
+
+/* The settling stage of time.settle, if any (a no-op otherwise): leaves the
+ * state at rest at t = 0 where the damped liquid settled. CORE_ERR_UNSTABLE
+ * with a message if it blows up. */
+int sim_settle(struct sim *s, struct core_err *err);
 
 /* One step of size min(s->dt, dt_cap). Returns CORE_OK or CORE_ERR_UNSTABLE
  * with *fail filled in. */

@@ -172,6 +172,9 @@ static void log_header(const struct sim *s, struct run_out *o) {
           s->sph.dx, s->sph.kern.h, s->sph.c0, s->fluid_height);
   run_log(o, "dt = %.3g s set by %s (cfl %.3g, force %.3g, viscous %.3g)", s->dt, sim_dt_limit_name(s->dt_limit),
           s->dt_limits[SIM_DT_CFL], s->dt_limits[SIM_DT_FORCE], s->dt_limits[SIM_DT_VISCOUS]);
+  if (cfg->time.settle > 0.0)
+    run_log(o, "settled for %g s before t = 0: %lld steps, %llu wall clamps", cfg->time.settle,
+            (long long)s->settle_steps, (unsigned long long)s->settle_clamps);
   run_log(o, "gamma: residual grid %zu nodes, built in %.2f s; memory %.1f MB", s->gamma.n_residual_nodes,
           s->gamma.build_seconds, (double)sim_bytes(s) / 1e6);
 }

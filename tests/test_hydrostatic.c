@@ -28,6 +28,7 @@ Test(hydrostatic, tank_at_rest_for_one_second, .timeout = 1200) {
   cr_assert_eq(config_load(CASE_PATH, NULL, 0, &c, &err), CORE_OK, "%s", err.msg);
   struct sim s;
   cr_assert_eq(sim_setup(&s, &c, &err), CORE_OK, "%s", err.msg);
+  cr_assert_eq(sim_settle(&s, &err), CORE_OK, "%s", err.msg); /* the case's time.settle */
   const double H = 0.1, rho0 = c.fluid.density, g = 9.81, h = s.sph.kern.h;
   struct sim_failure fail;
   uint64_t clamps_at_01 = 0;
