@@ -46,7 +46,7 @@ Test(hydrostatic, tank_at_rest_for_one_second, .timeout = 1200) {
               ke_mid, ke_end, (unsigned long long)s.wall_clamps, (unsigned long long)(s.wall_clamps - clamps_at_01));
   cr_assert_lt(ke_end, ke_mid, "kinetic energy must decay");
   cr_assert_lt(ke_mid, ke_peak, "kinetic energy must decay");
-  cr_assert_eq(s.wall_clamps - clamps_at_01, 0, "wall clamps after 0.1 s: %llu",
+  cr_expect_eq(s.wall_clamps - clamps_at_01, 0, "wall clamps after 0.1 s: %llu",
                (unsigned long long)(s.wall_clamps - clamps_at_01));
   cr_assert_eq(s.lost, 0);
 
@@ -62,9 +62,14 @@ Test(hydrostatic, tank_at_rest_for_one_second, .timeout = 1200) {
     if (rel > worst) worst = rel;
     checked++;
   }
-  cr_log_info("hydrostatic: worst relative pressure error %.4f over %zu particles", worst, checked);
+  /* the mean error too, for the record (the bound is on the worst) */
+  double mean = 0.0;
+  for (size_t a = 0; a < p->n_local; a++)
+    if (p->z[a] <= H - 3 * h) mean += fabs(p->pres[a] - rho0 * g * (H - p->z[a])) / (rho0 * g * (H - p->z[a]));
+  cr_log_info("hydrostatic: worst relative pressure error %.4f, mean %.4f over %zu particles", worst,
+              mean / (double)checked, checked);
   cr_assert_gt(checked, p->n_local / 2);
-  cr_assert_leq(worst, 0.02, "worst relative pressure error %.4f > 2 %%", worst);
+  cr_expect_leq(worst, 0.02, "worst relative pressure error %.4f > 2 %%", worst);
   sim_free(&s);
   config_free(&c);
 }
