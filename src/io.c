@@ -302,6 +302,19 @@ static void put_block_header(FILE *fp, uint64_t nbytes) { put_u64(fp, nbytes); }
 /* ------------------------------------------------------------------------ */
 /* .vtp points                                                               */
 
+/* XML declaration, comment and the PolyData piece header shared by both writers. */
+static void vtp_begin(FILE *fp, const char *comment, size_t n_points, size_t n_verts, size_t n_polys) {
+  fputs("<?xml version=\"1.0\"?>\n", fp);
+  put_comment(fp, comment);
+  fprintf(fp, "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\">\n",
+          host_byte_order());
+  fputs("  <PolyData>\n", fp);
+  fprintf(fp,
+          "    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\" "
+          "NumberOfStrips=\"0\" NumberOfPolys=\"%zu\">\n",
+          n_points, n_verts, n_polys);
+}
+
 int io_write_vtp_points(const char *path, size_t n, const double *x, const double *y, const double *z,
                         const struct io_field *fields, int n_fields, const char *comment,
                         struct core_err *err) {
@@ -320,15 +333,7 @@ int io_write_vtp_points(const char *path, size_t n, const double *x, const doubl
   if (rc) return rc;
   FILE *fp = f.fp;
 
-  fputs("<?xml version=\"1.0\"?>\n", fp);
-  put_comment(fp, comment);
-  fprintf(fp, "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\">\n",
-          host_byte_order());
-  fputs("  <PolyData>\n", fp);
-  fprintf(fp,
-          "    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\" "
-          "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
-          n, n);
+  vtp_begin(fp, comment, n, n, 0);
 
   /* Offsets count from the first byte after '_' and include the 8-byte headers. */
   uint64_t off = 0;
@@ -389,15 +394,7 @@ int io_write_vtp_surface(const char *path, size_t n_vert, const double *xyz, siz
   if (rc) return rc;
   FILE *fp = f.fp;
 
-  fputs("<?xml version=\"1.0\"?>\n", fp);
-  put_comment(fp, comment);
-  fprintf(fp, "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\">\n",
-          host_byte_order());
-  fputs("  <PolyData>\n", fp);
-  fprintf(fp,
-          "    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
-          "NumberOfStrips=\"0\" NumberOfPolys=\"%zu\">\n",
-          n_vert, n_tri);
+  vtp_begin(fp, comment, n_vert, 0, n_tri);
   uint64_t off = 0;
   const uint64_t nv = (uint64_t)n_vert, nt = (uint64_t)n_tri;
   fputs("      <Points>\n", fp);
