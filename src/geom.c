@@ -161,16 +161,28 @@ static void any_perp(const double u[3], double out[3]) {
   set3(out, out[0] / l, out[1] / l, out[2] / l);
 }
 
-/* Capped cylinder: in (radial, axial) coordinates it is a 2-D box, so the
- * exact distance is the 2-D box distance. */
-static double phi_cylinder(const struct geom_node *n, const double p[3], double g[3]) {
+/* A point in a cylinder's frame: unit axis u from a to b, axial length,
+ * axial coordinate t from a, and the radial offset from the axis. */
+struct cyl_coords {
+  double u[3], len, t, rad[3];
+};
+static struct cyl_coords cylinder_coords(const struct geom_node *n, const double p[3]) {
+  struct cyl_coords c;
   double ax[3], v[3];
   vec3_sub(n->b, n->a, ax);
   vec3_sub(p, n->a, v);
-  double len = vec3_norm(ax);
-  double u[3] = {ax[0] / len, ax[1] / len, ax[2] / len};
-  double t = vec3_dot(v, u);
-  double rad[3] = {v[0] - t * u[0], v[1] - t * u[1], v[2] - t * u[2]};
+  c.len = vec3_norm(ax);
+  set3(c.u, ax[0] / c.len, ax[1] / c.len, ax[2] / c.len);
+  c.t = vec3_dot(v, c.u);
+  set3(c.rad, v[0] - c.t * c.u[0], v[1] - c.t * c.u[1], v[2] - c.t * c.u[2]);
+  return c;
+}
+
+/* Capped cylinder: in (radial, axial) coordinates it is a 2-D box, so the
+ * exact distance is the 2-D box distance. */
+static double phi_cylinder(const struct geom_node *n, const double p[3], double g[3]) {
+  const struct cyl_coords cc = cylinder_coords(n, p);
+  const double *u = cc.u, *rad = cc.rad, len = cc.len, t = cc.t;
   double rn = vec3_norm(rad);
   double dr = rn - n->r;                       /* > 0 outside the mantle */
   double da = fabs(t - 0.5 * len) - 0.5 * len; /* > 0 beyond a cap */
@@ -509,14 +521,9 @@ static struct geom_ball_state ball_box(const struct geom_node *n, const double p
 
 static struct geom_ball_state ball_cylinder(const struct geom_node *n, const double p[3], double T) {
   struct geom_ball_state b = {GEOM_BALL_COMPLEX, {0.0, 0.0, 0.0}, 0.0};
-  double ax[3], v[3];
-  vec3_sub(n->b, n->a, ax);
-  vec3_sub(p, n->a, v);
-  double len = vec3_norm(ax);
-  double u[3] = {ax[0] / len, ax[1] / len, ax[2] / len};
-  double t = vec3_dot(v, u);
-  double rad[3] = {v[0] - t * u[0], v[1] - t * u[1], v[2] - t * u[2]};
-  if (vec3_norm(rad) + T > n->r) return b; /* the mantle is curved */
+  const struct cyl_coords cc = cylinder_coords(n, p);
+  const double *u = cc.u, len = cc.len, t = cc.t;
+  if (vec3_norm(cc.rad) + T > n->r) return b; /* the mantle is curved */
   double c = t - 0.5 * len, e = 0.5 * len;
   if (!slab_single_face(c, e, T)) return b;
   b.kind = GEOM_BALL_FLAT;
