@@ -2,6 +2,8 @@
  * and bit-identical results for any thread count. */
 #define _POSIX_C_SOURCE 200809L
 #include <criterion/criterion.h>
+
+#include "files.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -73,18 +75,6 @@ Test(cli, check_prints_the_run) {
   cr_assert(strstr(out, "memory") != NULL, "%s", out);
 }
 
-static char *slurp(const char *path, size_t *len) {
-  FILE *f = fopen(path, "rb");
-  cr_assert_not_null(f, "cannot open %s", path);
-  fseek(f, 0, SEEK_END);
-  long n = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  char *buf = malloc((size_t)n + 1);
-  cr_assert_eq(fread(buf, 1, (size_t)n, f), (size_t)n);
-  fclose(f);
-  *len = (size_t)n;
-  return buf;
-}
 
 static void assert_same_file(const char *a, const char *b) {
   size_t la, lb;

@@ -3,6 +3,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include <criterion/criterion.h>
 
+#include "files.h"
+
 #include <dirent.h>
 #include <errno.h>
 #include <stdint.h>
@@ -52,20 +54,6 @@ static const char *in_tmp(const char *name) {
   return buf[k];
 }
 
-/* Whole file into memory (NUL-terminated; *len without the NUL). */
-static char *slurp(const char *path, size_t *len) {
-  FILE *fp = fopen(path, "rb");
-  cr_assert_not_null(fp, "cannot open %s", path);
-  fseek(fp, 0, SEEK_END);
-  long sz = ftell(fp);
-  fseek(fp, 0, SEEK_SET);
-  char *buf = malloc((size_t)sz + 1);
-  cr_assert_eq(fread(buf, 1, (size_t)sz, fp), (size_t)sz);
-  buf[sz] = '\0';
-  fclose(fp);
-  if (len) *len = (size_t)sz;
-  return buf;
-}
 
 /* Number of directory entries other than . and .. whose name contains `part`. */
 static int count_entries(const char *dir, const char *part) {
