@@ -117,6 +117,17 @@ struct config_grains {
   struct config_grain_region *region; /* one per region object */
 };
 
+enum config_drag { DRAG_GIDASPOW = 0, DRAG_DI_FELICE = 1, DRAG_SCHILLER_NAUMANN = 2 };
+
+/* How liquid and grains feel each other (method.md §2-§4); used when the
+ * case has both. */
+struct config_coupling {
+  int present;             /* 1 if the case has a `coupling:` section (defaults apply otherwise) */
+  enum config_drag drag;   /* default gidaspow */
+  double length;           /* coupling smoothing length h_c [m]; 0 = max(2h, 1.5 d_max) (default) */
+  double voidage_min;      /* floor of the liquid voidage ε; default 0.2, in (0, 1) */
+};
+
 struct config_time {
   double end;         /* end time [s]; required, > 0 */
   double cfl;         /* acoustic CFL factor; default 0.25, in (0, 1] */
@@ -129,6 +140,9 @@ struct config_time {
   double settle_damping; /* liquid: velocity damping time of the settling stage [s]; 0 = settle/10 */
   double settle_speed;   /* grains: the stage ends early once the largest grain speed, having risen
                             above this, falls back below it [m/s]; default 1e-3 */
+  double settle_liquid;  /* liquid and grains: after the grains settled, the liquid settles this long
+                            [s] around the grains held at rest, damped with settle_damping
+                            (0 = settle_liquid/10); 0 = none (default) */
 };
 
 struct config_output {
@@ -159,6 +173,7 @@ struct config_case {
   int *wall_settle_only;       /* per wall: 1 = exists only during the settling stage (a gate) */
   struct config_fluid fluid;
   struct config_grains grains;
+  struct config_coupling coupling;
   struct config_time time;
   struct config_output output;
   struct config_probe *probes;

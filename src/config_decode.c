@@ -724,6 +724,13 @@ static int decode_time(struct config_ctx *ctx, int id, void *arg) {
   return decode_section(ctx, id, &config_time_section, arg);
 }
 
+static int decode_coupling(struct config_ctx *ctx, int id, void *arg) {
+  struct config_coupling *cp = arg;
+  int status = decode_section(ctx, id, &config_coupling_section, cp);
+  cp->present = 1;
+  return status;
+}
+
 static int decode_output(struct config_ctx *ctx, int id, void *arg) {
   return decode_section(ctx, id, &config_output_section, arg);
 }
@@ -752,6 +759,7 @@ int config_decode(struct config_ctx *ctx, struct config_case *c) {
       {"walls", 1, decode_walls, 0},
       {"fluid", 0, decode_fluid, offsetof(struct config_case, fluid)},
       {"grains", 0, decode_grains, offsetof(struct config_case, grains)},
+      {"coupling", 0, decode_coupling, offsetof(struct config_case, coupling)},
       {"time", 1, decode_time, offsetof(struct config_case, time)},
       {"output", 1, decode_output, offsetof(struct config_case, output)},
       {"probes", 0, decode_probes, 0},
@@ -761,6 +769,7 @@ int config_decode(struct config_ctx *ctx, struct config_case *c) {
   int status = check_keys(ctx, 1, config_top_keys);
   default_name(c->path, c->name, sizeof c->name);
   c->gravity[0] = 0, c->gravity[1] = 0, c->gravity[2] = -9.81;
+  c->coupling.voidage_min = 0.2; /* the schema's defaults when `coupling:` is absent */
   for (size_t i = 0; i < sizeof keys / sizeof keys[0] && status == CORE_OK; i++) {
     int value = lookup(ctx, 1, keys[i].key);
     if (!value && keys[i].required) return fail_missing(ctx, 1, keys[i].key);

@@ -234,6 +234,10 @@ char *config_dump(const struct config_case *c) {
   put_walls(&o, c);
   if (c->fluid.present) put_fluid(&o, &c->fluid);
   if (c->grains.present) put_grains(&o, &c->grains);
+  if (c->coupling.present || (c->fluid.present && c->grains.present)) {
+    put(&o, "coupling:\n");
+    put_rows(&o, &config_coupling_section, &c->coupling, 2, NULL);
+  }
   put(&o, "time:\n");
   put_rows(&o, &config_time_section, &c->time, 2, NULL);
   put(&o, "output:\n");

@@ -92,7 +92,7 @@ struct config_region_entry {
 extern const struct config_section config_fluid_section, config_time_section,
     config_output_section, config_domain_section, config_wall_section, config_region_section,
     config_probe_section, config_rotate_section, config_grains_section, config_material_section,
-    config_contact_section, config_grain_region_section;
+    config_contact_section, config_grain_region_section, config_coupling_section;
 extern const char *const config_wall_stage_names[]; /* "always", "settle" */
 /* Parameters of the primitive shapes, indexed by enum geom_kind (< GEOM_UNION). */
 extern const struct config_section config_primitive_section[GEOM_UNION];

@@ -25,7 +25,7 @@ _Static_assert(sizeof(enum config_probe_quantity) == sizeof(int), "enum size");
 #define SECTION(rows) {rows, (int)(sizeof rows / sizeof rows[0])}
 
 const char *const config_top_keys[] = {"name", "gravity", "domain", "walls", "fluid", "grains",
-                                       "time", "output", "probes", NULL};
+                                       "coupling", "time", "output", "probes", NULL};
 const char *const config_shape_kinds[] = {"box",   "sphere",       "cylinder",   "capsule",
                                           "plane", "union",        "intersection",
                                           "difference", NULL};
@@ -42,6 +42,8 @@ static const char *const wall_shear_names[] = {"no-slip", "free-slip", NULL};
 static const char *const grain_model_names[] = {"linear", "hertz-mindlin", NULL};
 static const char *const grain_fill_names[] = {"lattice", "random", NULL};
 const char *const config_wall_stage_names[] = {"always", "settle", NULL};
+static const char *const drag_names[] = {"gidaspow", "di-felice", "schiller-naumann", NULL};
+_Static_assert(sizeof(enum config_drag) == sizeof(int), "enum size");
 _Static_assert(sizeof(enum config_grain_model) == sizeof(int), "enum size");
 _Static_assert(sizeof(enum config_grain_fill) == sizeof(int), "enum size");
 
@@ -67,6 +69,14 @@ static const struct config_field fluid_rows[] = {
 };
 #undef F
 
+#define CP struct config_coupling
+static const struct config_field coupling_rows[] = {
+    ENUM("drag", CP, drag, drag_names),
+    NUM("length", CP, length, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
+    NUM("voidage_min", CP, voidage_min, 0, 0.2, BOUND_OPEN, 0, 1, BOUND_OPEN),
+};
+#undef CP
+
 #define T struct config_time
 static const struct config_field time_rows[] = {
     NUM("end", T, end, 1, 0, BOUND_OPEN, 0, INF, BOUND_NONE),
@@ -79,6 +89,7 @@ static const struct config_field time_rows[] = {
     NUM("settle", T, settle, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
     NUM("settle_damping", T, settle_damping, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
     NUM("settle_speed", T, settle_speed, 0, 1e-3, BOUND_OPEN, 0, INF, BOUND_NONE),
+    NUM("settle_liquid", T, settle_liquid, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
 };
 #undef T
 
@@ -179,6 +190,7 @@ static const struct config_field plane_rows[] = {VEC3("point", G, a, 1), VEC3("n
 
 const struct config_section config_fluid_section = SECTION(fluid_rows);
 const struct config_section config_time_section = SECTION(time_rows);
+const struct config_section config_coupling_section = SECTION(coupling_rows);
 const struct config_section config_output_section = SECTION(output_rows);
 const struct config_section config_domain_section = SECTION(domain_rows);
 const struct config_section config_wall_section = SECTION(wall_rows);

@@ -10,7 +10,7 @@
 #include "dem_priv.h"
 
 /* ghost_copy copies the grain fields one by one */
-_Static_assert(PART_SOLID_N_F64 == 21, "update ghost_copy in dem_list.c for the new grain field");
+_Static_assert(PART_SOLID_N_F64 == 31, "update ghost_copy in dem_list.c for the new grain field");
 
 /* Capacity for at least `need` elements, growing by half again (amortised). */
 static void *grow(void *p, size_t need, size_t *cap, size_t size) {
@@ -142,7 +142,8 @@ static void ghost_copy(struct part_solid *s, size_t dst, size_t src, const doubl
   s->y[dst] = s->y[src] + sh[1];
   s->z[dst] = s->z[src] + sh[2];
   double *f[] = {s->vx, s->vy, s->vz, s->ox, s->oy, s->oz, s->fx, s->fy, s->fz,
-                 s->tx, s->ty, s->tz, s->hx, s->hy, s->hz, s->diam, s->mass, s->inertia};
+                 s->tx, s->ty, s->tz, s->hx, s->hy, s->hz, s->diam, s->mass, s->inertia,
+                 s->fpx, s->fpy, s->fpz, s->fdx, s->fdy, s->fdz, s->eps, s->ulx, s->uly, s->ulz};
   for (size_t k = 0; k < sizeof f / sizeof f[0]; k++) f[k][dst] = f[k][src];
   s->mat[dst] = s->mat[src];
   s->n_contact[dst] = s->n_contact[src];

@@ -189,8 +189,10 @@ static int cmd_run(const struct cli_args *a, struct config_case *c, struct sim *
     fprintf(stderr, "demsph: %s\n", err.msg);
     return rc;
   }
-  if (c->time.settle > 0.0) {
-    fprintf(stderr, "demsph: settling (at most %g s) before t = 0...\n", c->time.settle);
+  if (c->time.settle > 0.0 || (s->coupled && c->time.settle_liquid > 0.0)) {
+    if (c->time.settle > 0.0) fprintf(stderr, "demsph: settling (at most %g s) before t = 0...\n", c->time.settle);
+    if (s->coupled && c->time.settle_liquid > 0.0)
+      fprintf(stderr, "demsph: the liquid settles %g s around the grains before t = 0...\n", c->time.settle_liquid);
     if ((rc = sim_settle(s, &err))) {
       fprintf(stderr, "demsph: %s\n", err.msg);
       return rc;

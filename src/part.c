@@ -13,7 +13,8 @@ static void f64_slots(struct part_fluid *p, double **slot[PART_FLUID_N_F64]) {
       &p->x,    &p->y,    &p->z,         &p->vx,        &p->vy,   &p->vz,        &p->wx,
       &p->wy,   &p->wz,   &p->ax,        &p->ay,        &p->az,   &p->mass,      &p->dens,
       &p->dens_eval,      &p->dens_rate, &p->pres,      &p->wsx,  &p->wsy, &p->wsz, &p->gamma,
-      &p->ggx,  &p->ggy,  &p->ggz,       &p->phi,       &p->nx,   &p->ny,        &p->nz};
+      &p->ggx,  &p->ggy,  &p->ggz,       &p->phi,       &p->nx,   &p->ny,        &p->nz,
+      &p->eps,  &p->cax,  &p->cay,       &p->caz};
   memcpy(slot, list, sizeof list);
 }
 
@@ -121,7 +122,9 @@ void part_solid_init(struct part_solid *s) { memset(s, 0, sizeof *s); }
 static void solid_f64_slots(struct part_solid *s, double **slot[PART_SOLID_N_F64]) {
   double **list[PART_SOLID_N_F64] = {&s->x,  &s->y,  &s->z,  &s->vx, &s->vy,   &s->vz,   &s->ox,     &s->oy,
                                      &s->oz, &s->fx, &s->fy, &s->fz, &s->tx,   &s->ty,   &s->tz,     &s->hx,
-                                     &s->hy, &s->hz, &s->diam, &s->mass, &s->inertia};
+                                     &s->hy, &s->hz, &s->diam, &s->mass, &s->inertia, &s->fpx, &s->fpy,
+                                     &s->fpz, &s->fdx, &s->fdy, &s->fdz, &s->eps, &s->ulx,
+                                     &s->uly, &s->ulz};
   memcpy(slot, list, sizeof list);
 }
 
@@ -186,6 +189,7 @@ size_t part_solid_add(struct part_solid *s, const double x[3], double diam, doub
   s->mass[i] = density * (4.0 / 3.0) * 3.14159265358979323846 * r * r * r;
   s->inertia[i] = 0.4 * s->mass[i] * r * r;
   s->mat[i] = mat;
+  s->eps[i] = 1.0;
   s->id[i] = (int64_t)i;
   s->n_local = s->n;
   return i;

@@ -30,13 +30,15 @@ struct part_fluid {
   double *ggx, *ggy, *ggz; /* ∇γ [1/m] */
   double *phi;             /* distance to the nearest wall [m] */
   double *nx, *ny, *nz;    /* wall normal ∇φ at the particle (into the domain) */
+  double *eps;             /* voidage ε = 1 − solid fraction of the grains around (1 without grains) */
+  double *cax, *cay, *caz; /* acceleration by the grains (pressure + drag pair reactions) [m/s^2] */
   int32_t *n_nbr;          /* liquid neighbours within the support (diagnostics) */
   int64_t *id;             /* stable id, 0-based in creation order */
 };
 
 /* Number of per-particle arrays of each type (for the memory estimate and for
  * permuting every array in one place). */
-#define PART_FLUID_N_F64 28
+#define PART_FLUID_N_F64 32
 #define PART_FLUID_BYTES (PART_FLUID_N_F64 * 8 + 4 + 8)
 
 void part_fluid_init(struct part_fluid *p);
@@ -78,6 +80,10 @@ struct part_solid {
   double *fx, *fy, *fz;    /* total force of the last evaluation (contacts + gravity + held) [N] */
   double *tx, *ty, *tz;    /* total torque of the last evaluation [N m] */
   double *hx, *hy, *hz;    /* force held over an SPH step (the liquid's, from the coupling) [N] */
+  double *fpx, *fpy, *fpz; /* the liquid's pressure force (buoyancy included) of the last coupling [N] */
+  double *fdx, *fdy, *fdz; /* the liquid's drag force of the last coupling [N] */
+  double *eps;             /* voidage of the liquid around the grain (Shepard mean; 1 without liquid) */
+  double *ulx, *uly, *ulz; /* the liquid's velocity at the grain (Shepard mean ū; 0 without liquid) [m/s] */
   double *diam;            /* diameter [m] */
   double *mass;            /* [kg] */
   double *inertia;         /* moment of inertia (2/5) m r^2 [kg m^2] */
@@ -90,7 +96,7 @@ struct part_solid {
   double *slot_rx, *slot_ry, *slot_rz; /* rolling spring torque M_r [N m] (rolling friction only) */
 };
 
-#define PART_SOLID_N_F64 21
+#define PART_SOLID_N_F64 31
 /* bytes per grain (for the memory estimate) */
 #define PART_SOLID_BYTES (PART_SOLID_N_F64 * 8 + 2 * 4 + 8 + PART_SOLID_SLOTS * (8 + 6 * 8))
 #define PART_SOLID_NO_PARTNER (-1)

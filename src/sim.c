@@ -13,6 +13,8 @@ const char *sim_dt_limit_name(enum sim_dt_limit l) {
   case SIM_DT_MAX: return "dt_max";
   case SIM_DT_OUTPUT: return "output";
   case SIM_DT_CONTACT: return "contact";
+  case SIM_DT_DRAG: return "drag";
+  case SIM_DT_N: break;
   }
   return "?";
 }
@@ -106,32 +108,49 @@ static int fill_liquid(struct sim *s, size_t *starts, struct core_err *err) {
   return CORE_OK;
 }
 
+/* Region of a liquid particle: ids are creation indices, so region r holds
+ * the ids [starts[r], starts[r + 1]). */
+static int region_of_id(const size_t *starts, int n_regions, int64_t id) {
+  int r = 0;
+  while (r + 1 < n_regions && (size_t)id >= starts[r + 1]) r++;
+  return r;
+}
+
 /* Hydrostatic start (method.md §2): each region's free surface lies Δx/2 above
- * its top particle; the density comes from the EOS inverted at the depth and
- * the mass is that density times Δx³, so the liquid starts at rest. */
-static void set_initial_density(struct sim *s, const size_t *starts) {
+ * its top particle; the intrinsic density comes from the EOS inverted at the
+ * depth, the mixture density is ε times it and the mass that times Δx³ —
+ * liquid in the pores of a bed carries less mass, not more pressure — so the
+ * liquid starts at rest. */
+void sim_set_initial_density(struct sim *s) {
   const struct config_case *cfg = s->cfg;
   const struct config_fluid *fl = &cfg->fluid;
   struct part_fluid *p = &s->fluid;
   const double gn = gravity_norm(cfg->gravity);
-  for (int r = 0; r < fl->regions.n_obj; r++) {
-    double top = -INFINITY;
-    for (size_t a = starts[r]; a < starts[r + 1]; a++)
-      top = fmax(top, height_of(cfg->gravity, p->x[a], p->y[a], p->z[a]));
-    top += 0.5 * fl->dx;
-    for (size_t a = starts[r]; a < starts[r + 1]; a++) {
+  const int nreg = fl->regions.n_obj;
+  double *top = core_alloc((size_t)nreg * sizeof(double));
+  for (int r = 0; r < nreg; r++) top[r] = -INFINITY;
+  for (size_t a = 0; a < p->n_local; a++) {
+    const int r = region_of_id(s->fluid_starts, nreg, p->id[a]);
+    top[r] = fmax(top[r], height_of(cfg->gravity, p->x[a], p->y[a], p->z[a]));
+  }
+  for (int r = 0; r < nreg; r++) top[r] += 0.5 * fl->dx;
+  for (size_t a = 0; a < p->n_local; a++) {
+    {
+      const int r = region_of_id(s->fluid_starts, nreg, p->id[a]);
       double rho = fl->density;
       if (fl->hydrostatic_init && gn > 0.0) {
         /* exact Tait hydrostatics, dp/dz = −ρ(p) g: ρ = ρ0 (1 + (γ−1) g d / c0²)^(1/(γ−1)),
          * so that the profile matches the δ-SPH hydrostatic correction (sph_iact.h) */
-        const double depth = top - height_of(cfg->gravity, p->x[a], p->y[a], p->z[a]);
+        const double depth = top[r] - height_of(cfg->gravity, p->x[a], p->y[a], p->z[a]);
         const double gm1 = fl->eos_gamma - 1.0;
         rho = fl->density * pow(1.0 + gm1 * gn * depth / (s->sph.c0 * s->sph.c0), 1.0 / gm1);
       }
-      p->dens[a] = p->dens_eval[a] = rho;
-      p->mass[a] = rho * fl->dx * fl->dx * fl->dx;
+      const double eps = s->coupled ? p->eps[a] : 1.0;
+      p->dens[a] = p->dens_eval[a] = eps * rho;
+      p->mass[a] = eps * rho * fl->dx * fl->dx * fl->dx;
     }
   }
+  free(top);
 }
 
 /* Liquid height along gravity and the largest initial speed give c0 >= 10 U_max. */
@@ -177,18 +196,21 @@ static void set_params(struct sim *s) {
   prm->summation = fl->density_method == DENSITY_SUMMATION;
   memcpy(prm->gravity, cfg->gravity, sizeof prm->gravity);
   prm->guard = fl->wall_guard * fl->dx;
+  prm->coupled = s->coupled;
   /* c0 and eos_b follow once the liquid is placed (choose_sound_speed) */
 }
 
 /* Forces and extremes of the current positions (after a drift or at t = 0). */
-static void evaluate(struct sim *s) {
+void sim_evaluate(struct sim *s) {
   struct part_fluid *p = &s->fluid;
+  if (s->coupled) sim_couple_voidage(s);
   if (s->sph.summation) {
     sph_density_summation(&s->sph, &s->grid, p);
     memcpy(p->dens, p->dens_eval, p->n_local * sizeof(double));
   }
   sph_pressure(&s->sph, p);
-  sph_forces(&s->sph, &s->grid, p, s->grid.scratch, &s->ext);
+  if (s->coupled) sim_couple_forces(s);
+  sph_forces(&s->sph, &s->grid, p, s->coupled ? s->sph_work : s->grid.scratch, &s->ext);
 }
 
 double sim_dt_from_limits(struct sim *s) {
@@ -197,11 +219,16 @@ double sim_dt_from_limits(struct sim *s) {
   s->dt_limits[SIM_DT_CFL] = cfg->time.cfl * h / (s->sph.c0 + s->ext.max_speed);
   s->dt_limits[SIM_DT_FORCE] = s->ext.max_acc > 0.0 ? cfg->time.force_factor * sqrt(h / s->ext.max_acc) : INFINITY;
   s->dt_limits[SIM_DT_VISCOUS] = s->sph.mu > 0.0 ? cfg->time.visc_factor * h * h * s->sph.rho0 / s->sph.mu : INFINITY;
+  /* the liquid's explicit share of the drag relaxes at most half way per step */
+  s->dt_limits[SIM_DT_DRAG] =
+      s->coupled && s->couple.ext.max_drag_rate > 0.0 ? 0.5 / s->couple.ext.max_drag_rate : INFINITY;
+  s->dt_limits[SIM_DT_CONTACT] = s->coupled ? s->dem_dt : INFINITY; /* sub-stepped, never limits */
   double dt = INFINITY;
-  for (int l = SIM_DT_CFL; l <= SIM_DT_VISCOUS; l++)
-    if (s->dt_limits[l] < dt) {
-      dt = s->dt_limits[l];
-      s->dt_limit = (enum sim_dt_limit)l;
+  static const enum sim_dt_limit limiting[] = {SIM_DT_CFL, SIM_DT_FORCE, SIM_DT_VISCOUS, SIM_DT_DRAG};
+  for (size_t i = 0; i < sizeof limiting / sizeof limiting[0]; i++)
+    if (s->dt_limits[limiting[i]] < dt) {
+      dt = s->dt_limits[limiting[i]];
+      s->dt_limit = limiting[i];
     }
   if (cfg->time.dt_max > 0.0 && cfg->time.dt_max < dt) {
     dt = cfg->time.dt_max;
@@ -217,6 +244,7 @@ double sim_dt_from_limits(struct sim *s) {
  * where it settled. Counters restart too: what t = 0 sees is the settled state. */
 int sim_settle(struct sim *s, struct core_err *err) {
   const struct config_time *tc = &s->cfg->time;
+  if (s->coupled) return sim_couple_settle(s, err);
   if (!(tc->settle > 0.0)) return CORE_OK;
   if (!s->has_fluid) return sim_grains_settle(s, err);
   s->settle_time = tc->settle;
@@ -247,30 +275,27 @@ int sim_settle(struct sim *s, struct core_err *err) {
   s->t = 0.0;
   s->step = 0;
   s->wall_clamps = 0;
-  evaluate(s);
+  sim_evaluate(s);
   sim_dt_from_limits(s);
   return CORE_OK;
 }
 
-/* What this build can run: the coupling of liquid and grains, periodic
- * liquid and gates in the liquid arrive with later work; refuse them plainly. */
+/* What this build can run: periodic liquid and gates in a liquid-only case
+ * arrive with later work; refuse them plainly. */
 static int check_supported(const struct config_case *cfg, struct core_err *err) {
   if (!cfg->fluid.present && !cfg->grains.present)
     return core_fail(err, CORE_ERR_INPUT, "%s: the case has neither `fluid:` nor `grains:`; nothing to simulate",
                      cfg->path);
-  if (cfg->fluid.present && cfg->grains.present)
-    return core_fail(err, CORE_ERR_INPUT,
-                     "%s: grains: liquid and grains in one case need the DEM-SPH coupling, which this version "
-                     "does not have yet; run them as separate cases",
-                     cfg->path);
+  if (cfg->coupling.present && !(cfg->fluid.present && cfg->grains.present))
+    return core_fail(err, CORE_ERR_INPUT, "%s: coupling: needs both `fluid:` and `grains:` in the case", cfg->path);
   if (cfg->fluid.present) {
     if (cfg->periodic[0] || cfg->periodic[1] || cfg->periodic[2])
       return core_fail(err, CORE_ERR_INPUT, "%s: domain.periodic: periodic axes are supported for grains only so far",
                        cfg->path);
-    for (int w = 0; w < cfg->walls.n_obj; w++)
+    for (int w = 0; w < cfg->walls.n_obj && !cfg->grains.present; w++)
       if (cfg->wall_settle_only && cfg->wall_settle_only[w])
         return core_fail(err, CORE_ERR_INPUT,
-                         "%s: walls.%d.stage: walls removed at release are supported for grains only so far",
+                         "%s: walls.%d.stage: walls removed at release need grains to settle behind them",
                          cfg->path, w);
   }
   return CORE_OK;
@@ -287,38 +312,46 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
   if (rc) return rc;
   s->has_fluid = cfg->fluid.present;
   s->has_grains = cfg->grains.present;
+  s->coupled = s->has_fluid && s->has_grains;
   s->walls_now = &cfg->walls;
-  if (!s->has_fluid) return sim_grains_setup(s, err);
+  if (s->has_grains && (rc = sim_grains_setup(s, err))) return rc;
+  if (!s->has_fluid) return CORE_OK;
   set_params(s);
   const double h = s->sph.kern.h;
   if ((rc = check_memory(cfg, s->domain_lo, s->domain_hi, h, err))) return rc;
   /* one allocation of the upper bound, trimmed after the fill: no doubling
    * growth, whose transient copy would set the run's peak memory */
   part_fluid_reserve(&s->fluid, (size_t)lattice_bound(cfg, s->domain_lo, s->domain_hi));
-  size_t *starts = core_alloc((size_t)(cfg->fluid.regions.n_obj + 1) * sizeof(size_t));
-  rc = fill_liquid(s, starts, err);
-  if (!rc) rc = choose_sound_speed(s, err);
-  if (!rc) set_initial_density(s, starts);
-  free(starts);
-  if (rc) return rc;
+  s->fluid_starts = core_alloc((size_t)(cfg->fluid.regions.n_obj + 1) * sizeof(size_t));
+  if ((rc = fill_liquid(s, s->fluid_starts, err))) return rc;
+  if ((rc = choose_sound_speed(s, err))) return rc;
   part_fluid_fit(&s->fluid);
+  struct part_fluid *p = &s->fluid;
+  for (size_t a = 0; a < p->n; a++) p->eps[a] = 1.0;
 
+  /* the liquid's walls are those of the run: gates stand for the grains' settling only */
+  const struct geom *walls = sim_liquid_walls(s);
   const double gdx = cfg->fluid.gamma_grid_dx == 0.0 ? 0.5 * h : cfg->fluid.gamma_grid_dx;
-  if ((rc = geom_gamma_build(&s->gamma, &cfg->walls, &s->sph.kern, gdx > 0 ? gdx : 0.0, s->domain_lo,
-                             s->domain_hi, err)))
+  if ((rc = geom_gamma_build(&s->gamma, walls, &s->sph.kern, gdx > 0 ? gdx : 0.0, s->domain_lo, s->domain_hi,
+                             err)))
     return rc;
   if ((rc = nbr_grid_init(&s->grid, s->domain_lo, s->domain_hi, s->sph.kern.support, err))) return rc;
+  if (s->coupled && (rc = sim_couple_setup(s, err))) return rc;
+  sim_set_initial_density(s);
 
-  struct part_fluid *p = &s->fluid;
-  sph_sample_walls(&s->sph, &s->gamma, &cfg->walls, p);
+  sph_sample_walls(&s->sph, &s->gamma, walls, p);
   long bad = nbr_sort_fluid(&s->grid, p);
   CORE_ASSERT(bad < 0); /* lattice points lie inside the domain by construction */
-  evaluate(s);
+  sim_evaluate(s);
   sim_dt_from_limits(s);
   return CORE_OK;
 }
 
+const struct geom *sim_liquid_walls(const struct sim *s) { return s->has_grains ? &s->walls_run : &s->cfg->walls; }
+
 void sim_free(struct sim *s) {
+  if (s->coupled) sim_couple_free(s);
+  free(s->fluid_starts);
   sim_grains_free(s);
   part_fluid_free(&s->fluid);
   nbr_grid_free(&s->grid);
@@ -328,7 +361,8 @@ void sim_free(struct sim *s) {
 
 size_t sim_bytes(const struct sim *s) {
   return s->fluid.cap * PART_FLUID_BYTES + nbr_grid_bytes(&s->grid) + geom_gamma_bytes(&s->gamma) +
-         s->solid.cap * PART_SOLID_BYTES + (s->has_grains ? dem_bytes(&s->dem) : 0);
+         s->solid.cap * PART_SOLID_BYTES + (s->has_grains ? dem_bytes(&s->dem) : 0) +
+         (s->coupled ? couple_bytes(&s->couple) + geom_gamma_bytes(&s->gamma_c) + 2 * s->fluid.cap * 8 : 0);
 }
 
 static int fail_at(struct sim *s, struct sim_failure *fail, long a, const char *cause) {
@@ -364,23 +398,46 @@ static void kick(struct part_fluid *p, double half) {
   }
 }
 
+/* Half kick of the coupled liquid: the grains' pair forces kick it like its
+ * own, half before and half after the drift (their reactions reach the grains
+ * the same way: couple_grain_forces), so that the two impulses are exact
+ * opposites and the liquid's large balanced terms, pressure against p∇ε in a
+ * bed, act at the same time levels (an Euler kick of the coupling against
+ * the leapfrog of the pressure let pressure waves grow in a bed at rest). */
+static void kick_coupled(struct part_fluid *p, double half) {
+  const size_t n = p->n_local;
+#pragma omp parallel for schedule(static)
+  for (size_t a = 0; a < n; a++) {
+    p->vx[a] += half * (p->ax[a] + p->cax[a]);
+    p->vy[a] += half * (p->ay[a] + p->cay[a]);
+    p->vz[a] += half * (p->az[a] + p->caz[a]);
+    p->dens[a] += half * p->dens_rate[a];
+  }
+}
+
 int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
   if (!s->has_fluid) return sim_grains_step(s, dt_cap, fail);
   struct part_fluid *p = &s->fluid;
   const size_t n = p->n_local;
   const double dt = fmin(s->dt, dt_cap), half = 0.5 * dt;
+  const struct geom *walls = sim_liquid_walls(s);
   char why[400];
   /* kick (half step) and drift */
-  kick(p, half);
+  if (s->coupled) kick_coupled(p, half);
+  else kick(p, half);
 #pragma omp parallel for schedule(static)
   for (size_t a = 0; a < n; a++) {
     p->x[a] += dt * p->vx[a];
     p->y[a] += dt * p->vy[a];
     p->z[a] += dt * p->vz[a];
   }
-  sph_sample_walls(&s->sph, &s->gamma, &s->cfg->walls, p);
+  if (s->coupled && !s->grains_held) {
+    int rc = sim_couple_grain_substeps(s, dt, fail);
+    if (rc) return rc;
+  }
+  sph_sample_walls(&s->sph, &s->gamma, walls, p);
   long outside = -1;
-  s->wall_clamps += sph_wall_guard(&s->sph, &s->gamma, &s->cfg->walls, p, &outside);
+  s->wall_clamps += sph_wall_guard(&s->sph, &s->gamma, walls, p, &outside);
   if (outside >= 0) {
     s->lost++;
     snprintf(why, sizeof why, "particle crossed a wall (distance %.3g m outside) at (%.6g, %.6g, %.6g)",
@@ -395,15 +452,19 @@ int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
     return fail_at(s, fail, bad, why);
   }
   /* evaluate forces at the predicted end-of-step velocity and density */
+  const double *cx = s->coupled ? p->cax : p->ax, *cy = s->coupled ? p->cay : p->ay,
+               *cz = s->coupled ? p->caz : p->az, cw = s->coupled ? half : 0.0;
 #pragma omp parallel for schedule(static)
   for (size_t a = 0; a < n; a++) {
-    p->wx[a] = p->vx[a] + half * p->ax[a];
-    p->wy[a] = p->vy[a] + half * p->ay[a];
-    p->wz[a] = p->vz[a] + half * p->az[a];
+    p->wx[a] = p->vx[a] + half * p->ax[a] + cw * cx[a];
+    p->wy[a] = p->vy[a] + half * p->ay[a] + cw * cy[a];
+    p->wz[a] = p->vz[a] + half * p->az[a] + cw * cz[a];
     p->dens_eval[a] = p->dens[a] + half * p->dens_rate[a];
   }
-  evaluate(s);
-  kick(p, half); /* second half kick */
+  s->dt_last = dt;
+  sim_evaluate(s);
+  if (s->coupled) kick_coupled(p, half); /* second half kick */
+  else kick(p, half);
   s->t += dt;
   s->step++;
   long broken = first_broken(p);

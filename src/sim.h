@@ -7,6 +7,7 @@
 
 #include "config.h"
 #include "core.h"
+#include "couple.h"
 #include "dem.h"
 #include "geom.h"
 #include "nbr.h"
@@ -14,7 +15,10 @@
 #include "sph.h"
 
 /* Which limit set the time step. */
-enum sim_dt_limit { SIM_DT_CFL = 0, SIM_DT_FORCE, SIM_DT_VISCOUS, SIM_DT_MAX, SIM_DT_OUTPUT, SIM_DT_CONTACT };
+enum sim_dt_limit {
+  SIM_DT_CFL = 0, SIM_DT_FORCE, SIM_DT_VISCOUS, SIM_DT_MAX, SIM_DT_OUTPUT, SIM_DT_CONTACT, SIM_DT_DRAG,
+  SIM_DT_N
+};
 const char *sim_dt_limit_name(enum sim_dt_limit l);
 
 /* Why a run stopped early. */
@@ -37,7 +41,7 @@ struct sim {
   double t;                 /* simulated time [s] */
   double dt;                /* next step size [s] (from the limiters) */
   enum sim_dt_limit dt_limit;
-  double dt_limits[3];      /* CFL, force and viscous limits of the last step [s] */
+  double dt_limits[SIM_DT_N]; /* each limit of the last step [s] (CFL, force, viscous, contact, drag) */
   int64_t step;
   uint64_t wall_clamps;     /* clamps since the start */
   uint64_t lost;            /* particles lost (a run stops at the first) */
@@ -53,6 +57,16 @@ struct sim {
   const struct geom *walls_now; /* the walls the grains see now (cfg->walls while settling) */
   double dem_tc;              /* shortest contact duration [s] */
   double dem_dt;              /* grain step dt_factor × t_c [s] */
+  /* liquid and grains together (sim_couple.c) */
+  int coupled;                /* 1: the case has both */
+  struct couple couple;
+  struct geom_gamma gamma_c;  /* γ of the walls for the coupling kernel h_c */
+  double *sph_work;           /* 2 doubles per liquid particle: scratch of the coupled sweep */
+  size_t *fluid_starts;       /* ids of each liquid region's first particle (n_regions + 1) */
+  int64_t dem_substeps;       /* grain sub-steps in the last step */
+  int grains_held;            /* 1: the grains do not move (the liquid's settling stage) */
+  double dt_last;             /* the step just taken [s] (0 before the first): the grains' end-of-step kick */
+  int64_t settle_liquid_steps;/* steps of the liquid's settling stage */
 };
 
 /* Builds the state from a validated case: walls, γ, liquid on its lattice with
@@ -79,6 +93,29 @@ void sim_grains_free(struct sim *s);
  * restarts at t = 0 with the grains at rest. */
 int sim_grains_settle(struct sim *s, struct core_err *err);
 int sim_grains_step(struct sim *s, double dt_cap, struct sim_failure *fail);
+
+/* --- liquid and grains together (sim_couple.c) --- */
+/* The liquid's walls: those of the run (gates removed) when grains settle behind gates. */
+const struct geom *sim_liquid_walls(const struct sim *s);
+/* Coupling kernel, its γ field and the solver, after the liquid is placed;
+ * computes the voidage the initial densities need. */
+int sim_couple_setup(struct sim *s, struct core_err *err);
+void sim_couple_free(struct sim *s);
+/* Grain bins, γ_c and the liquid's voidage at the current positions. */
+void sim_couple_voidage(struct sim *s);
+/* Pair forces both ways from the current liquid pressure (after sph_pressure). */
+void sim_couple_forces(struct sim *s);
+/* The grains' DEM sub-steps over one liquid step dt with the liquid's force held. */
+int sim_couple_grain_substeps(struct sim *s, double dt, struct sim_failure *fail);
+/* Settling of a coupled case: the grains settle behind their gates (DEM alone,
+ * time.settle), the liquid takes the settled voidage into its masses, then
+ * settles around the grains held at rest (time.settle_liquid, damped) and
+ * starts at rest. A no-op without either stage. */
+int sim_couple_settle(struct sim *s, struct core_err *err);
+/* Forces and extremes of the current state (sim.c). */
+void sim_evaluate(struct sim *s);
+/* Hydrostatic densities and masses of the liquid (with the current voidage). */
+void sim_set_initial_density(struct sim *s);
 
 /* Memory held by the state [bytes], and the estimate per liquid particle. */
 size_t sim_bytes(const struct sim *s);

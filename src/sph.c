@@ -100,6 +100,11 @@ double sph_eos_density(const struct sph_params *prm, double p) {
 
 void sph_pressure(const struct sph_params *prm, struct part_fluid *p) {
   const size_t n = p->n_local;
+  if (prm->coupled) { /* the EOS is of the intrinsic density n/ε (method.md §2) */
+#pragma omp parallel for schedule(static)
+    for (size_t a = 0; a < n; a++) p->pres[a] = sph_eos_pressure(prm, p->dens_eval[a] / p->eps[a]);
+    return;
+  }
 #pragma omp parallel for schedule(static)
   for (size_t a = 0; a < n; a++) p->pres[a] = sph_eos_pressure(prm, p->dens_eval[a]);
 }
@@ -135,7 +140,7 @@ static void hydrostatic_expansion(const struct sph_params *prm, double rho, doub
 
 /* Wall terms of particle a, added after the neighbour sums (method.md §2-§3). */
 static void finish_particle(const struct sph_params *prm, struct part_fluid *p, size_t a,
-                            const struct sph_iact_sums *s) {
+                            const struct sph_iact_sums *s, double eps, double rho_i) {
   const double inv_gamma = 1.0 / p->gamma[a];
   const double rho = p->dens_eval[a];
   const double gg[3] = {p->ggx[a], p->ggy[a], p->ggz[a]};
@@ -148,8 +153,9 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
    * moment M sees every wall (a single nearest-wall extrapolation there left
    * the floor layer of an edge without its ρgφ support: −3 m/s²).
    * Known weakness: on a lattice the pair sum's zero-order part misses the
-   * continuum ∇γ by 4-18 % in the first two layers (docs/physics-notes.md). */
-  const double wall_p = 2.0 * p->pres[a] * inv_gamma / rho;
+   * continuum ∇γ by 4-18 % in the first two layers (docs/physics-notes.md).
+   * With grains the term is ε(p_a + p_w)∇γ/(γ n) (model A: ε∇p/n = ∇p/ρ). */
+  const double wall_p = 2.0 * eps * p->pres[a] * inv_gamma / rho;
   const double ws[3] = {p->wsx[a] * inv_gamma, p->wsy[a] * inv_gamma, p->wsz[a] * inv_gamma};
   const double grad_len = sqrt(vec3_dot(gg, gg));
   double acc[3] = {inv_gamma * s->ax + wall_p * gg[0] + ws[0] + prm->gravity[0],
@@ -161,7 +167,7 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
     const double n[3] = {p->nx[a], p->ny[a], p->nz[a]};
     const double un = vec3_dot(w, n);
     const double d = fmax(p->phi[a], 0.5 * prm->dx);
-    const double c = prm->mu * grad_len * inv_gamma / (rho * d);
+    const double c = prm->mu * grad_len * inv_gamma / (rho_i * d);
     for (int k = 0; k < 3; k++) acc[k] -= c * (w[k] - un * n[k]);
   }
   p->ax[a] = acc[0];
@@ -169,7 +175,8 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
   p->az[a] = acc[2];
   /* continuity with the wall term: (1/γ)[Σ m_b u_ab·∇W − n_a (u_a − u_w)·∇γ] */
   const double rate = inv_gamma * (s->div - rho * vec3_dot(w, gg));
-  const double diffusion = -2.0 * prm->delta * prm->kern.h * prm->c0 * inv_gamma * s->diff;
+  /* δ-SPH smooths the intrinsic density; the mixture density moves by ε times it */
+  const double diffusion = -2.0 * prm->delta * prm->kern.h * prm->c0 * inv_gamma * eps * s->diff;
   p->dens_rate[a] = prm->summation ? 0.0 : rate + diffusion;
   p->n_nbr[a] = s->nn;
 }
@@ -193,6 +200,7 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
 struct sph_hits {
   double dx[SPH_BUF + 8], dy[SPH_BUF + 8], dz[SPH_BUF + 8], r2[SPH_BUF + 8], f[SPH_BUF];
   double mb[SPH_BUF], rhob[SPH_BUF], xpb[SPH_BUF], wxb[SPH_BUF], wyb[SPH_BUF], wzb[SPH_BUF];
+  double rhoib[SPH_BUF], epsb[SPH_BUF]; /* coupled sweep only */
   uint32_t idx[SPH_BUF + 8];
 };
 
@@ -200,10 +208,18 @@ struct sph_lanes {
   double ax[SPH_LANES], ay[SPH_LANES], az[SPH_LANES], div[SPH_LANES], diff[SPH_LANES];
 };
 
-/* Accumulates the m hits in h (m <= SPH_BUF) into the lane sums L. */
-static void sph_flush(const struct kernel *kern, const struct sph_iact_consts *k, const struct sph_iact_self *self,
-                      const struct part_fluid *p, const double *xp, struct sph_hits *restrict h, size_t m,
-                      struct sph_lanes *restrict L) {
+/* Accumulates the m hits in h (m <= SPH_BUF) into the lane sums L; rho_i is
+ * the intrinsic density of every particle (coupled sweep only). */
+static inline __attribute__((always_inline)) void
+sph_flush(const struct kernel *kern, const struct sph_iact_consts *k, const struct sph_iact_self *self,
+          const struct part_fluid *p, const double *xp, const double *rho_i, struct sph_hits *restrict h, size_t m,
+          struct sph_lanes *restrict L, const int coupled) {
+  if (coupled)
+    for (size_t j = 0; j < m; j++) {
+      const uint32_t b = h->idx[j];
+      h->rhoib[j] = rho_i[b];
+      h->epsb[j] = p->eps[b];
+    }
   for (size_t j = 0; j < m; j++) {
     const uint32_t b = h->idx[j];
     h->mb[j] = p->mass[b];
@@ -224,6 +240,8 @@ static void sph_flush(const struct kernel *kern, const struct sph_iact_consts *k
     h->wxb[j] = self->wx;
     h->wyb[j] = self->wy;
     h->wzb[j] = self->wz;
+    h->rhoib[j] = self->rho_i;
+    h->epsb[j] = 1.0;
   }
   if (kern->kind == KERNEL_WENDLAND_C2) {
     const double inv_h = kern->inv_h, sigma_f = kern->sigma_f;
@@ -241,7 +259,8 @@ static void sph_flush(const struct kernel *kern, const struct sph_iact_consts *k
       const size_t i = j + (size_t)l;
       const struct sph_iact_terms t = sph_iact_terms(k, self, h->dx[i], h->dy[i], h->dz[i], h->r2[i], h->f[i],
                                                      h->mb[i], h->rhob[i], h->xpb[i], h->wxb[i], h->wyb[i],
-                                                     h->wzb[i]);
+                                                     h->wzb[i], coupled ? h->rhoib[i] : 0.0,
+                                                     coupled ? h->epsb[i] : 1.0, coupled);
       L->ax[l] += t.ax;
       L->ay[l] += t.ay;
       L->az[l] += t.az;
@@ -254,23 +273,35 @@ static double lane_sum(const double v[SPH_LANES]) {
   return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
 }
 
-void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p, double *work,
-                struct sph_extremes *ext) {
+static inline __attribute__((always_inline)) void sweep(const struct sph_params *prm, const struct nbr_grid *g,
+                                                        struct part_fluid *p, double *work,
+                                                        struct sph_extremes *ext, const int coupled) {
   const size_t n_all = p->n, n = p->n_local;
   const struct kernel *kern = &prm->kern;
   const double supp2 = kern->support * kern->support;
   const double h = kern->h;
   const struct sph_iact_consts k = {
       .two_mu = 2.0 * prm->mu,
+      .mu = prm->mu,
       .alpha_c0_h = prm->alpha * prm->c0 * h,
       .eta2 = 0.01 * h * h,
       .gx = prm->gravity[0],
       .gy = prm->gravity[1],
       .gz = prm->gravity[2],
   };
-  double *xp = work; /* p/ρ² of every particle, so the pair loop has no division for it */
+  /* X = εp/n² (p/ρ² without grains) and the intrinsic density ρ = n/ε of
+   * every particle, so the pair loop has no division for them */
+  double *xp = work, *rho_i = coupled ? work + n_all : NULL;
+  if (coupled) {
 #pragma omp parallel for schedule(static)
-  for (size_t b = 0; b < n_all; b++) xp[b] = p->pres[b] / (p->dens_eval[b] * p->dens_eval[b]);
+    for (size_t b = 0; b < n_all; b++) {
+      xp[b] = p->eps[b] * p->pres[b] / (p->dens_eval[b] * p->dens_eval[b]);
+      rho_i[b] = p->dens_eval[b] / p->eps[b];
+    }
+  } else {
+#pragma omp parallel for schedule(static)
+    for (size_t b = 0; b < n_all; b++) xp[b] = p->pres[b] / (p->dens_eval[b] * p->dens_eval[b]);
+  }
 
   double max_acc2 = 0.0, max_speed2 = 0.0;
 #pragma omp parallel reduction(max : max_acc2, max_speed2)
@@ -281,8 +312,9 @@ void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct p
       uint32_t begin[9], end[9];
       nbr_strips(g, g->key[a], begin, end);
       struct sph_iact_self self = {p->x[a], p->y[a], p->z[a], p->wx[a], p->wy[a], p->wz[a],
-                                   p->dens_eval[a], xp[a], 0.0, 0.0};
-      hydrostatic_expansion(prm, self.rho, &self.hydro_k1, &self.hydro_k2);
+                                   p->dens_eval[a], xp[a], coupled ? p->eps[a] : 1.0,
+                                   coupled ? rho_i[a] : p->dens_eval[a], 0.0, 0.0};
+      hydrostatic_expansion(prm, self.rho_i, &self.hydro_k1, &self.hydro_k2);
       struct sph_lanes L = {0};
       int nn = 0;
       size_t m = 0;
@@ -313,7 +345,7 @@ void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct p
           _mm256_storeu_si256((__m256i *)(void *)(hits.idx + m), _mm256_maskz_compress_epi32(hit, vb));
           m += (size_t)__builtin_popcount((unsigned)hit);
           if (m > SPH_BUF - 8) {
-            sph_flush(kern, &k, &self, p, xp, &hits, m, &L);
+            sph_flush(kern, &k, &self, p, xp, rho_i, &hits, m, &L, coupled);
             nn += (int)m;
             m = 0;
           }
@@ -329,17 +361,17 @@ void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct p
           hits.idx[m] = b;
           m += (size_t)((r2 < supp2) & (b != a));
           if (m == SPH_BUF) {
-            sph_flush(kern, &k, &self, p, xp, &hits, m, &L);
+            sph_flush(kern, &k, &self, p, xp, rho_i, &hits, m, &L, coupled);
             nn += (int)m;
             m = 0;
           }
         }
       }
-      if (m) sph_flush(kern, &k, &self, p, xp, &hits, m, &L);
+      if (m) sph_flush(kern, &k, &self, p, xp, rho_i, &hits, m, &L, coupled);
       nn += (int)m;
       const struct sph_iact_sums s = {lane_sum(L.ax), lane_sum(L.ay), lane_sum(L.az), lane_sum(L.div),
                                       lane_sum(L.diff), nn};
-      finish_particle(prm, p, a, &s);
+      finish_particle(prm, p, a, &s, self.eps, self.rho_i);
       const double acc2 = p->ax[a] * p->ax[a] + p->ay[a] * p->ay[a] + p->az[a] * p->az[a];
       const double sp2 = self.wx * self.wx + self.wy * self.wy + self.wz * self.wz;
       if (acc2 > max_acc2) max_acc2 = acc2;
@@ -348,4 +380,10 @@ void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct p
   }
   ext->max_acc = sqrt(max_acc2);
   ext->max_speed = sqrt(max_speed2);
+}
+
+void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p, double *work,
+                struct sph_extremes *ext) {
+  if (prm->coupled) sweep(prm, g, p, work, ext, 1);
+  else sweep(prm, g, p, work, ext, 0);
 }

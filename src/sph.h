@@ -28,6 +28,7 @@ struct sph_params {
   int summation;         /* 1: density by summation instead of continuity */
   double gravity[3];     /* [m/s^2] */
   double guard;          /* last-line wall guard distance [m] */
+  int coupled;           /* 1: grains present: the voidage ε of each particle enters (method.md §2-§3) */
 };
 
 /* Wall distance, normal, γ, ∇γ and the hydrostatic wall support Mᵀg of owned
@@ -62,7 +63,8 @@ struct sph_extremes {
 
 /* The pair sweep: a, dn/dt and neighbour counts of owned particles, from
  * positions, evaluation velocities w, evaluation densities and pressures of
- * all particles. `work` holds p->n doubles of scratch. Deterministic: every
+ * all particles (and their voidage when prm->coupled). `work` holds p->n
+ * doubles of scratch (2 p->n when coupled). Deterministic: every
  * particle gathers its own sums in cell order. */
 void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p, double *work,
                 struct sph_extremes *ext);

@@ -1,0 +1,487 @@
+/* couple: voidage, Shepard means at grains, drag and the pressure pair
+ * forces between liquid and grains (method.md §2-§4). */
+#include "couple.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "couple_iact.h"
+
+static const double PI = 3.14159265358979323846;
+/* γ_c at or above this: the walls do not cut the grain's kernel */
+#define COUPLE_GAMMA_BULK (1.0 - 1e-9)
+
+const char *couple_drag_name(enum couple_drag d) {
+  switch (d) {
+  case COUPLE_DRAG_GIDASPOW: return "gidaspow";
+  case COUPLE_DRAG_DI_FELICE: return "di-felice";
+  case COUPLE_DRAG_SCHILLER_NAUMANN: return "schiller-naumann";
+  }
+  return "?";
+}
+
+/* (1 + 0.15 Re^0.687): Schiller & Naumann's correction of Stokes drag, which
+ * the Wen–Yu law shares; above Re = 1000 C_D = 0.44 takes over. */
+static double schiller_factor(double re) { return 1.0 + 0.15 * pow(re, 0.687); }
+
+/* K of a sphere whose C_D is Schiller–Naumann's at Reynolds number re, times
+ * the voidage factor `vf`: ½ C_D ρ (π d²/4) slip, written as 3πμd f(Re) so
+ * that it stays finite at zero slip. */
+static double sn_coefficient(double d, double rho, double mu, double slip, double re, double vf) {
+  if (re < 1000.0) return 3.0 * PI * mu * d * schiller_factor(re) * vf;
+  return 0.5 * 0.44 * rho * 0.25 * PI * d * d * slip * vf;
+}
+
+double couple_drag_coefficient(enum couple_drag law, double d, double rho, double mu, double eps, double slip) {
+  const double vol = PI / 6.0 * d * d * d;
+  switch (law) {
+  case COUPLE_DRAG_SCHILLER_NAUMANN: {
+    const double re = rho * slip * d / mu;
+    return sn_coefficient(d, rho, mu, slip, re, 1.0);
+  }
+  case COUPLE_DRAG_GIDASPOW: {
+    const double re = eps * rho * slip * d / mu;
+    if (eps > 0.8) /* Wen–Yu: K = ¾ C_D ε ρ slip ε^−2.65 V/d, C_D with Re = ερ slip d/μ */
+      return sn_coefficient(d, rho, mu, slip, re, pow(eps, -2.65)) * (re < 1000.0 ? 1.0 : eps);
+    /* Ergun: β = 150 (1−ε)² μ/(ε d²) + 1.75 (1−ε) ρ slip/d, K = β V/(1−ε) */
+    const double phi = 1.0 - eps;
+    return (150.0 * phi * mu / (eps * d * d) + 1.75 * rho * slip / d) * vol;
+  }
+  case COUPLE_DRAG_DI_FELICE: {
+    /* F = ½ C_D ρ (π d²/4) ε² slip² ε^−χ, C_D = (0.63 + 4.8/√Re)²: written
+     * with C_D slip = (0.63 √slip + 4.8 √(μ/(ερd)))² to stay finite at rest */
+    const double re = eps * rho * slip * d / mu;
+    const double lg = log10(re > 1e-12 ? re : 1e-12);
+    const double chi = 3.7 - 0.65 * exp(-0.5 * (1.5 - lg) * (1.5 - lg));
+    const double root = 0.63 * sqrt(slip) + 4.8 * sqrt(mu / (eps * rho * d));
+    return 0.5 * root * root * rho * 0.25 * PI * d * d * eps * eps * pow(eps, -chi);
+  }
+  }
+  return 0.0;
+}
+
+int couple_init(struct couple *c, const struct couple_params *par, const struct nbr_grid *g, struct core_err *err) {
+  memset(c, 0, sizeof *c);
+  c->par = *par;
+  if (par->kern.support > 3.0 * g->cell)
+    return core_fail(err, CORE_ERR_INPUT,
+                     "coupling.length: h_c = %g m reaches more than 3 liquid cells (cell %g m); use h_c <= 3 h",
+                     par->kern.h, g->cell);
+  c->n_cell = g->n_cell;
+  c->cell_start = core_calloc(c->n_cell + 1, sizeof *c->cell_start);
+  return CORE_OK;
+}
+
+void couple_free(struct couple *c) {
+  free(c->cell_start);
+  free(c->grain_of);
+  free(c->grain_cell);
+  free(c->vg);
+  free(c->kn);
+  free(c->gamma_k);
+  free(c->vstar);
+  double *bins[] = {c->bx, c->by, c->bz, c->bv, c->bkn, c->bvx, c->bvy, c->bvz, c->rho};
+  for (size_t q = 0; q < sizeof bins / sizeof bins[0]; q++) free(bins[q]);
+  free(c->mvg);
+  free(c->grad_phi);
+  free(c->pm);
+  free(c->vol);
+  free(c->gca);
+  memset(c, 0, sizeof *c);
+}
+
+size_t couple_bytes(const struct couple *c) {
+  return (c->n_cell + 1) * 4 + c->cap_grain * (4 + 4 + 8 + 8 + 8 + 8 * 8) + c->cap_fluid * 11 * 8;
+}
+
+static void reserve_grains(struct couple *c, size_t n) {
+  if (n <= c->cap_grain) return;
+  c->grain_of = core_realloc(c->grain_of, n * sizeof *c->grain_of);
+  c->grain_cell = core_realloc(c->grain_cell, n * sizeof *c->grain_cell);
+  c->vg = core_realloc(c->vg, n * sizeof *c->vg);
+  c->kn = core_realloc(c->kn, n * sizeof *c->kn);
+  c->gamma_k = core_realloc(c->gamma_k, n * sizeof *c->gamma_k);
+  c->vstar = core_realloc(c->vstar, 3 * n * sizeof *c->vstar);
+  double **bins[] = {&c->bx, &c->by, &c->bz, &c->bv, &c->bkn, &c->bvx, &c->bvy, &c->bvz};
+  for (size_t q = 0; q < sizeof bins / sizeof bins[0]; q++) *bins[q] = core_realloc(*bins[q], n * sizeof(double));
+  c->cap_grain = n;
+}
+
+static void reserve_fluid(struct couple *c, size_t n) {
+  if (n <= c->cap_fluid) return;
+  c->pm = core_realloc(c->pm, n * sizeof *c->pm);
+  c->vol = core_realloc(c->vol, n * sizeof *c->vol);
+  c->mvg = core_realloc(c->mvg, n * sizeof *c->mvg);
+  c->rho = core_realloc(c->rho, n * sizeof *c->rho);
+  c->grad_phi = core_realloc(c->grad_phi, 3 * n * sizeof *c->grad_phi);
+  c->gca = core_realloc(c->gca, 4 * n * sizeof *c->gca);
+  c->cap_fluid = n;
+}
+
+long couple_bin(struct couple *c, const struct nbr_grid *g, const struct geom_gamma *gg_c, const struct geom *walls,
+                const struct part_solid *s) {
+  const size_t n = s->n;
+  reserve_grains(c, n);
+  long bad = -1;
+  memset(c->cell_start, 0, (c->n_cell + 1) * sizeof *c->cell_start);
+  for (size_t k = 0; k < n; k++) {
+    int cc[3];
+    if (nbr_cell_coords(g, s->x[k], s->y[k], s->z[k], cc) != 0) { /* left unbinned: the DEM reports it */
+      if (bad < 0) bad = (long)k;
+      c->grain_cell[k] = UINT32_MAX;
+      continue;
+    }
+    c->grain_cell[k] = (uint32_t)nbr_cell_index(g, cc);
+    c->cell_start[c->grain_cell[k] + 1]++;
+  }
+  for (size_t i = 0; i < c->n_cell; i++) c->cell_start[i + 1] += c->cell_start[i];
+  /* stable placement: grains of a cell in index order (serial: a few thousand grains) */
+  for (size_t k = 0; k < n; k++)
+    if (c->grain_cell[k] != UINT32_MAX) c->grain_of[c->cell_start[c->grain_cell[k]]++] = (uint32_t)k;
+  for (size_t i = c->n_cell; i > 0; i--) c->cell_start[i] = c->cell_start[i - 1];
+  c->cell_start[0] = 0;
+  const size_t nb = c->cell_start[c->n_cell];
+  for (size_t i = 0; i < nb; i++) { /* positions and volumes in bin order: contiguous gathers */
+    const uint32_t k = c->grain_of[i];
+    c->bx[i] = s->x[k];
+    c->by[i] = s->y[k];
+    c->bz[i] = s->z[k];
+    c->bv[i] = (PI / 6.0) * s->diam[k] * s->diam[k] * s->diam[k];
+  }
+  /* each grain's volume and its kernel's share inside the walls (whether its
+   * pressure force needs the wall term) */
+#pragma omp parallel for schedule(static)
+  for (size_t k = 0; k < n; k++) {
+    const double x[3] = {s->x[k], s->y[k], s->z[k]};
+    struct geom_wall_sample w;
+    geom_gamma_sample(gg_c, walls, x, &w);
+    const double gam = w.gamma > 1e-3 ? w.gamma : 1e-3; /* a centre beyond the wall: bounded, not infinite */
+    c->vg[k] = (PI / 6.0) * s->diam[k] * s->diam[k] * s->diam[k]; /* as the bins' bv */
+    c->gamma_k[k] = gam;
+  }
+  return bad;
+}
+
+static struct couple_kern kern_of(const struct couple *c) {
+  const struct kernel *k = &c->par.kern;
+  return (struct couple_kern){k->inv_h, k->sigma, k->sigma_f};
+}
+
+/* Φ_a = Σ_k V_k W and ∇Φ_a = Σ_k V_k ∇_a W of hit j (d = x_k − x_a in the buffer). */
+static inline __attribute__((always_inline)) void voidage_terms(const struct couple *c, const struct couple_kern *kk,
+                                                                const struct couple_hits *h, size_t j, int l,
+                                                                double acc[4][COUPLE_LANES]) {
+  double w, f;
+  couple_iact_kernel(kk, h->r2[j], &w, &f);
+  const double v = c->bv[h->idx[j]], vf = -v * f;
+  acc[0][l] += v * w;
+  acc[1][l] += vf * h->d0[j];
+  acc[2][l] += vf * h->d1[j];
+  acc[3][l] += vf * h->d2[j];
+}
+
+static void voidage_flush(const struct couple *c, const struct couple_kern *kk, struct couple_hits *h, size_t m,
+                          double acc[4][COUPLE_LANES]) {
+  const size_t mp = couple_hits_pad(h, m);
+  for (size_t j = 0; j < mp; j += COUPLE_LANES)
+    for (int l = 0; l < COUPLE_LANES; l++) voidage_terms(c, kk, h, j + (size_t)l, l, acc);
+}
+
+void couple_voidage(struct couple *c, const struct nbr_grid *g, const struct geom_gamma *gg_c,
+                    const struct geom *walls, const struct part_solid *s, struct part_fluid *p) {
+  (void)s;
+  const size_t n = p->n_local;
+  reserve_fluid(c, p->n);
+  const struct couple_kern kk = kern_of(c);
+  const double supp = c->par.kern.support, supp2 = supp * supp, eps_min = c->par.eps_min;
+  double min_eps = 1.0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(min : min_eps)
+  for (size_t a = 0; a < n; a++) {
+    const double x[3] = {p->x[a], p->y[a], p->z[a]};
+    uint32_t begin[COUPLE_MAX_STRIPS], end[COUPLE_MAX_STRIPS];
+    const int ns = couple_strips(g, c->cell_start, x, supp, begin, end, COUPLE_MAX_STRIPS);
+    /* Φ_a and ∇Φ_a: the liquid particle's pressure pairs with the grains are
+     * (m_a p_a/(n_a γ_c,a)) times the latter (couple_fluid_forces) */
+    double acc[4][COUPLE_LANES] = {{0}};
+    struct couple_hits h;
+    size_t m = 0;
+    for (int st = 0; st < ns; st++)
+      for (uint32_t j = begin[st]; j < end[st];) {
+        m = couple_filter(c->bx, c->by, c->bz, &j, end[st], x, supp2, &h, m);
+        if (m + 8 > COUPLE_BUF) voidage_flush(c, &kk, &h, m, acc), m = 0;
+      }
+    if (m) voidage_flush(c, &kk, &h, m, acc);
+    double *gp = c->grad_phi + 3 * a;
+    gp[0] = couple_lane_sum(acc[1]), gp[1] = couple_lane_sum(acc[2]), gp[2] = couple_lane_sum(acc[3]);
+    /* normalised by the particle's own kernel share inside the walls, so that
+     * a bed that is uniform up to a wall has a uniform solid fraction there
+     * too (docs/physics-notes.md: spreading each grain over its own γ_c left
+     * a spurious ∇ε of ~30 % φ/h_c at walls, ~10 g on the first layer) */
+    double *gc = c->gca + 4 * a;
+    if (ns > 0) {
+      struct geom_wall_sample w;
+      geom_gamma_sample(gg_c, walls, x, &w);
+      gc[0] = w.gamma > 1e-3 ? w.gamma : 1e-3;
+      gc[1] = w.grad_gamma[0];
+      gc[2] = w.grad_gamma[1];
+      gc[3] = w.grad_gamma[2];
+    } else {
+      gc[0] = 1.0, gc[1] = gc[2] = gc[3] = 0.0; /* no grain near: not used */
+    }
+    const double eps = 1.0 - couple_lane_sum(acc[0]) / gc[0];
+    if (eps < min_eps) min_eps = eps;
+    p->eps[a] = eps > eps_min ? eps : eps_min;
+  }
+  c->ext.min_eps = min_eps;
+}
+
+/* Shepard sums of the liquid around one grain, one lane array each:
+ * S = Σ V_a W; Σ V_a W w_a (3); Σ V_a W ε_a; Σ V_a W p̃_a with each
+ * neighbour's pressure carried hydrostatically to the grain centre (exact for
+ * a liquid at rest, also where the kernel is cut by a wall); Σ V_a W ρ_a;
+ * the pressure pairs over V_k, Σ (m_a p_a/(n_a γ_c,a)) F d (3); the pairs of a
+ * uniform unit pressure Σ (m_a/(n_a γ_c,a)) F d (3) and of a unit hydrostatic
+ * gradient Σ (m_a/(n_a γ_c,a)) (g·d) F d (3). */
+enum { SH_S, SH_UX, SH_UY, SH_UZ, SH_EPS, SH_P, SH_RHO, SH_FPX, SH_FPY, SH_FPZ, SH_B0X, SH_B0Y, SH_B0Z,
+       SH_B1X, SH_B1Y, SH_B1Z, SH_N };
+
+static inline __attribute__((always_inline)) void shepard_terms(const struct couple *c, const struct couple_kern *kk,
+                                                                const struct part_fluid *p, const double gr[3],
+                                                                const struct couple_hits *h, size_t j, int l,
+                                                                double acc[SH_N][COUPLE_LANES], const int wall) {
+  const uint32_t a = h->idx[j];
+  const double d0 = h->d0[j], d1 = h->d1[j], d2 = h->d2[j]; /* x_a − x_k */
+  double w, f;
+  couple_iact_kernel(kk, h->r2[j], &w, &f);
+  const double vw = c->vol[a] * w, rho = c->rho[a];
+  const double gd = gr[0] * d0 + gr[1] * d1 + gr[2] * d2;
+  acc[SH_S][l] += vw;
+  acc[SH_UX][l] += vw * p->wx[a];
+  acc[SH_UY][l] += vw * p->wy[a];
+  acc[SH_UZ][l] += vw * p->wz[a];
+  acc[SH_EPS][l] += vw * p->eps[a];
+  acc[SH_P][l] += vw * (p->pres[a] - rho * gd);
+  acc[SH_RHO][l] += vw * rho;
+  const double pf = c->pm[a] * f;
+  acc[SH_FPX][l] += pf * d0;
+  acc[SH_FPY][l] += pf * d1;
+  acc[SH_FPZ][l] += pf * d2;
+  if (!wall) return; /* the background pairs serve the wall term only */
+  const double b0 = c->mvg[a] * f, b1 = b0 * gd;
+  acc[SH_B0X][l] += b0 * d0;
+  acc[SH_B0Y][l] += b0 * d1;
+  acc[SH_B0Z][l] += b0 * d2;
+  acc[SH_B1X][l] += b1 * d0;
+  acc[SH_B1Y][l] += b1 * d1;
+  acc[SH_B1Z][l] += b1 * d2;
+}
+
+static void shepard_flush(const struct couple *c, const struct couple_kern *kk, const struct part_fluid *p,
+                          const double gr[3], struct couple_hits *h, size_t m, double acc[SH_N][COUPLE_LANES],
+                          int wall) {
+  const size_t mp = couple_hits_pad(h, m);
+  if (wall) {
+    for (size_t j = 0; j < mp; j += COUPLE_LANES)
+      for (int l = 0; l < COUPLE_LANES; l++) shepard_terms(c, kk, p, gr, h, j + (size_t)l, l, acc, 1);
+  } else {
+    for (size_t j = 0; j < mp; j += COUPLE_LANES)
+      for (int l = 0; l < COUPLE_LANES; l++) shepard_terms(c, kk, p, gr, h, j + (size_t)l, l, acc, 0);
+  }
+}
+
+static void grain_shepard(const struct couple *c, const struct nbr_grid *g, const struct part_fluid *p,
+                          const struct part_solid *s, size_t k, double sum[SH_N]) {
+  const struct couple_kern kk = kern_of(c);
+  const double *gr = c->par.gravity, supp = c->par.kern.support;
+  const double x[3] = {s->x[k], s->y[k], s->z[k]};
+  uint32_t begin[COUPLE_MAX_STRIPS], end[COUPLE_MAX_STRIPS];
+  const int ns = couple_strips(g, g->start, x, supp, begin, end, COUPLE_MAX_STRIPS);
+  double acc[SH_N][COUPLE_LANES] = {{0}};
+  /* grains whose kernel a wall cuts also sum the background pairs of their wall term */
+  const int wall = c->gamma_k[k] < COUPLE_GAMMA_BULK;
+  struct couple_hits h;
+  size_t m = 0;
+  for (int st = 0; st < ns; st++)
+    for (uint32_t j = begin[st]; j < end[st];) {
+      m = couple_filter(p->x, p->y, p->z, &j, end[st], x, supp * supp, &h, m);
+      if (m + 8 > COUPLE_BUF) shepard_flush(c, &kk, p, gr, &h, m, acc, wall), m = 0;
+    }
+  if (m) shepard_flush(c, &kk, p, gr, &h, m, acc, wall);
+  for (int q = 0; q < SH_N; q++) sum[q] = couple_lane_sum(acc[q]);
+}
+
+/* New held force of grain k. The total force f of the last DEM evaluation
+ * moves with it, so that the next sub-step's first half kick already uses the
+ * new one: the grain then receives exactly dt × h over the liquid step. */
+static void set_held(struct part_solid *s, size_t k, double hx, double hy, double hz) {
+  s->fx[k] += hx - s->hx[k];
+  s->fy[k] += hy - s->hy[k];
+  s->fz[k] += hz - s->hz[k];
+  s->hx[k] = hx;
+  s->hy[k] = hy;
+  s->hz[k] = hz;
+}
+
+void couple_grain_forces(struct couple *c, const struct nbr_grid *g, const struct part_fluid *p,
+                         struct part_solid *s, double dt, double dt_last) {
+  const size_t nf = p->n, n = s->n_local;
+  reserve_fluid(c, nf);
+#pragma omp parallel for schedule(static)
+  for (size_t a = 0; a < nf; a++) {
+    c->mvg[a] = p->mass[a] / (p->dens_eval[a] * c->gca[4 * a]);
+    c->pm[a] = c->mvg[a] * p->pres[a];
+    c->vol[a] = p->mass[a] * p->eps[a] / p->dens_eval[a]; /* m/ρ with ρ = n/ε */
+    c->rho[a] = p->dens_eval[a] / p->eps[a];
+  }
+  double max_rate = 0.0;
+  int64_t wet = 0;
+#pragma omp parallel for schedule(dynamic, 64) reduction(max : max_rate) reduction(+ : wet)
+  for (size_t k = 0; k < n; k++) {
+    double sh[SH_N];
+    grain_shepard(c, g, p, s, k, sh);
+    if (!(sh[SH_S] > 0.0)) { /* a grain in air: neither drag nor pressure */
+      c->kn[k] = 0.0;
+      c->vstar[3 * k] = c->vstar[3 * k + 1] = c->vstar[3 * k + 2] = 0.0;
+      s->fpx[k] = s->fpy[k] = s->fpz[k] = 0.0;
+      s->fdx[k] = s->fdy[k] = s->fdz[k] = 0.0;
+      set_held(s, k, 0.0, 0.0, 0.0);
+      s->eps[k] = 1.0;
+      s->ulx[k] = s->uly[k] = s->ulz[k] = 0.0;
+      continue;
+    }
+    wet++;
+    const double inv_s = 1.0 / sh[SH_S];
+    const double u[3] = {sh[SH_UX] * inv_s, sh[SH_UY] * inv_s, sh[SH_UZ] * inv_s};
+    const double eps = sh[SH_EPS] * inv_s, pk = sh[SH_P] * inv_s, rho = sh[SH_RHO] * inv_s;
+    const double slip[3] = {u[0] - s->vx[k], u[1] - s->vy[k], u[2] - s->vz[k]};
+    const double slip_len = sqrt(slip[0] * slip[0] + slip[1] * slip[1] + slip[2] * slip[2]);
+    const double kd = couple_drag_coefficient(c->par.drag, s->diam[k], rho, c->par.mu, eps, slip_len);
+    const double rate = kd / s->mass[k];
+    if (rate > max_rate) max_rate = rate;
+    /* wall term of a grain whose kernel the walls cut: what the pairs of the
+     * hydrostatic field p̃(y) = p_k + ρ g·(y − x_k) through the grain leave
+     * over −V ∇p̃, so that a grain in liquid at rest feels exactly ρ V g at
+     * a wall too (an analytic ∫_wall p W n dS term left 1.9 × the buoyancy on
+     * the first layer of a bed: docs/physics-notes.md). In the bulk the
+     * pairs alone give −V∇p (within the kernel moment): no term, and
+     * momentum is exchanged pair by pair only. */
+    const double vk = c->vg[k];
+    double fw[3] = {0.0, 0.0, 0.0};
+    if (c->gamma_k[k] < COUPLE_GAMMA_BULK) {
+      const double *gv = c->par.gravity;
+      for (int q = 0; q < 3; q++) fw[q] = -vk * (pk * sh[SH_B0X + q] + rho * sh[SH_B1X + q]) - vk * rho * gv[q];
+    }
+    s->fpx[k] = vk * sh[SH_FPX] + fw[0];
+    s->fpy[k] = vk * sh[SH_FPY] + fw[1];
+    s->fpz[k] = vk * sh[SH_FPZ] + fw[2];
+    /* Drag by backward Euler over the step: with F the grain's other forces
+     * (gravity and contacts of the last DEM evaluation, the new pressure
+     * force), v_{n+1} = (v + dt (K ū + F)/M)/(1 + K dt/M), i.e. the force
+     * K̃ (ū − v*) with K̃ = K/(1 + K dt/M) and v* = v + dt F/M, the velocity
+     * the step would reach without drag. Stable however stiff the drag (small
+     * grains, M/K < dt), and its terminal slip F/K is exact (with v for v*
+     * it would be F/K̃: +4.5 % at K dt/M = 0.045). The liquid's pairs use the
+     * same v*. */
+    const double k_impl = kd / (1.0 + kd * dt / s->mass[k]);
+    c->kn[k] = k_impl * inv_s;
+    /* v here still lacks the end-of-step half kick of the liquid's force;
+     * with the last held half h for it, v is the step's synchronous velocity
+     * (exact at steady state, where the terminal slip must come out) */
+    const double dtm = dt / s->mass[k], lkm = dt_last / s->mass[k];
+    double *vs = c->vstar + 3 * k;
+    vs[0] = s->vx[k] + lkm * s->hx[k] + dtm * (s->fx[k] - s->hx[k] + s->fpx[k]);
+    vs[1] = s->vy[k] + lkm * s->hy[k] + dtm * (s->fy[k] - s->hy[k] + s->fpy[k]);
+    vs[2] = s->vz[k] + lkm * s->hz[k] + dtm * (s->fz[k] - s->hz[k] + s->fpz[k]);
+    /* = Σ_a K̃ w_ak (u_a − v*_k): the drag pairs, summed */
+    const double fd[3] = {k_impl * (u[0] - vs[0]), k_impl * (u[1] - vs[1]), k_impl * (u[2] - vs[2])};
+    s->ulx[k] = u[0];
+    s->uly[k] = u[1];
+    s->ulz[k] = u[2];
+    s->fdx[k] = fd[0];
+    s->fdy[k] = fd[1];
+    s->fdz[k] = fd[2];
+    const double f[3] = {s->fpx[k] + fd[0], s->fpy[k] + fd[1], s->fpz[k] + fd[2]};
+    const double kick = 0.5 * dt_last / s->mass[k];
+    s->vx[k] += kick * f[0];
+    s->vy[k] += kick * f[1];
+    s->vz[k] += kick * f[2];
+    set_held(s, k, 0.5 * f[0], 0.5 * f[1], 0.5 * f[2]);
+    s->eps[k] = eps;
+  }
+  c->ext.max_grain_rate = max_rate;
+  c->ext.n_wet = wet;
+}
+
+/* Σ_k K̃_k/S_k W and Σ_k K̃_k/S_k W v_k of hit j. */
+static inline __attribute__((always_inline)) void drag_terms(const struct couple *c, const struct couple_kern *kk,
+                                                             const struct couple_hits *h, size_t j, int l,
+                                                             double acc[4][COUPLE_LANES]) {
+  const uint32_t i = h->idx[j];
+  double w, f;
+  couple_iact_kernel(kk, h->r2[j], &w, &f);
+  const double kw = c->bkn[i] * w;
+  acc[0][l] += kw;
+  acc[1][l] += kw * c->bvx[i];
+  acc[2][l] += kw * c->bvy[i];
+  acc[3][l] += kw * c->bvz[i];
+}
+
+static void drag_flush(const struct couple *c, const struct couple_kern *kk, struct couple_hits *h, size_t m,
+                       double acc[4][COUPLE_LANES]) {
+  const size_t mp = couple_hits_pad(h, m);
+  for (size_t j = 0; j < mp; j += COUPLE_LANES)
+    for (int l = 0; l < COUPLE_LANES; l++) drag_terms(c, kk, h, j + (size_t)l, l, acc);
+}
+
+void couple_fluid_forces(struct couple *c, const struct nbr_grid *g, struct part_fluid *p) {
+  const size_t n = p->n_local;
+  const struct couple_kern kk = kern_of(c);
+  const double supp = c->par.kern.support;
+  /* the grains' drag data in bin order, so the gather reads them contiguously */
+  const size_t nb = c->cell_start[c->n_cell];
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < nb; i++) {
+    const uint32_t k = c->grain_of[i];
+    c->bkn[i] = c->kn[k];
+    c->bvx[i] = c->vstar[3 * k];
+    c->bvy[i] = c->vstar[3 * k + 1];
+    c->bvz[i] = c->vstar[3 * k + 2];
+  }
+  double max_rate = 0.0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(max : max_rate)
+  for (size_t a = 0; a < n; a++) {
+    const double x[3] = {p->x[a], p->y[a], p->z[a]};
+    uint32_t begin[COUPLE_MAX_STRIPS], end[COUPLE_MAX_STRIPS];
+    const int ns = couple_strips(g, c->cell_start, x, supp, begin, end, COUPLE_MAX_STRIPS);
+    if (ns == 0) {
+      p->cax[a] = p->cay[a] = p->caz[a] = 0.0;
+      continue;
+    }
+    /* drag pairs K̃_k (V_a W/S_k)(u_a − v_k), summed as V_a (u_a A − B) */
+    double acc[4][COUPLE_LANES] = {{0}};
+    struct couple_hits h;
+    size_t m = 0;
+    for (int st = 0; st < ns; st++)
+      for (uint32_t j = begin[st]; j < end[st];) {
+        m = couple_filter(c->bx, c->by, c->bz, &j, end[st], x, supp * supp, &h, m);
+        if (m + 8 > COUPLE_BUF) drag_flush(c, &kk, &h, m, acc), m = 0;
+      }
+    if (m) drag_flush(c, &kk, &h, m, acc);
+    const double A = couple_lane_sum(acc[0]);
+    const double B[3] = {couple_lane_sum(acc[1]), couple_lane_sum(acc[2]), couple_lane_sum(acc[3])};
+    const double vol = c->vol[a], pm = c->pm[a], *gp = c->grad_phi + 3 * a;
+    const double sum[3] = {pm * gp[0] + vol * (p->wx[a] * A - B[0]), pm * gp[1] + vol * (p->wy[a] * A - B[1]),
+                           pm * gp[2] + vol * (p->wz[a] * A - B[2])};
+    const double rate = vol * A / p->mass[a];
+    const double inv_m = 1.0 / p->mass[a];
+    /* with φ_a = Φ_a/γ_c,a the liquid's −(p/n)∇φ has, besides the pairs, the
+     * wall part (p φ/(n γ_c)) ∇γ_c: a reaction on the walls */
+    const double *gc = c->gca + 4 * a;
+    const double wall = p->pres[a] * (1.0 - p->eps[a]) / (p->dens_eval[a] * gc[0]);
+    p->cax[a] = -sum[0] * inv_m + (ns > 0 ? wall * gc[1] : 0.0);
+    p->cay[a] = -sum[1] * inv_m + (ns > 0 ? wall * gc[2] : 0.0);
+    p->caz[a] = -sum[2] * inv_m + (ns > 0 ? wall * gc[3] : 0.0);
+    if (rate > max_rate) max_rate = rate;
+  }
+  c->ext.max_drag_rate = max_rate;
+}

@@ -1,0 +1,166 @@
+/* sim_couple: liquid and grains in one case (method.md §1-§4, §7) — the
+ * coupling kernel and its γ field, the voidage and pair forces at each
+ * evaluation, the grains' DEM sub-steps inside a liquid step, and the
+ * settling of a bed before the liquid starts. */
+#define _POSIX_C_SOURCE 200809L
+#include <stdlib.h>
+#include <string.h>
+
+#include "sim.h"
+
+static enum couple_drag drag_law(enum config_drag d) {
+  switch (d) {
+  case DRAG_DI_FELICE: return COUPLE_DRAG_DI_FELICE;
+  case DRAG_SCHILLER_NAUMANN: return COUPLE_DRAG_SCHILLER_NAUMANN;
+  case DRAG_GIDASPOW: break;
+  }
+  return COUPLE_DRAG_GIDASPOW;
+}
+
+static double largest_diameter(const struct part_solid *p) {
+  double d = 0.0;
+  for (size_t i = 0; i < p->n_local; i++) d = fmax(d, p->diam[i]);
+  return d;
+}
+
+int sim_couple_setup(struct sim *s, struct core_err *err) {
+  const struct config_case *cfg = s->cfg;
+  struct couple_params par;
+  memset(&par, 0, sizeof par);
+  /* h_c = max(2h, 1.5 d): the voidage must vary slowly on the liquid's own
+   * kernel, or the liquid's pair sum cannot balance p∇ε (method.md's max(h,
+   * 1.5 d) left 0.7 m/s of spurious flow in a bed at rest, 2h 0.1 m/s, about
+   * what pure water shows there: docs/physics-notes.md); and over 1.5 d so
+   * that one grain is never seen by a single particle */
+  const double hc = cfg->coupling.length > 0.0 ? cfg->coupling.length
+                                                : fmax(2.0 * s->sph.kern.h, 1.5 * largest_diameter(&s->solid));
+  kernel_init(&par.kern, s->sph.kern.kind, hc);
+  par.drag = drag_law(cfg->coupling.drag);
+  par.eps_min = cfg->coupling.voidage_min;
+  par.mu = cfg->fluid.viscosity;
+  memcpy(par.gravity, cfg->gravity, sizeof par.gravity);
+  if (!(par.mu > 0.0))
+    return core_fail(err, CORE_ERR_INPUT, "%s: fluid.viscosity: the drag on grains needs a viscosity > 0",
+                     cfg->path);
+  int rc = couple_init(&s->couple, &par, &s->grid, err);
+  if (rc) {
+    char msg[sizeof err->msg];
+    snprintf(msg, sizeof msg, "%s", err->msg);
+    return core_fail(err, CORE_ERR_INPUT, "%s: %s", cfg->path, msg);
+  }
+  const double gdx = cfg->fluid.gamma_grid_dx < 0.0 ? 0.0 : 0.5 * hc;
+  if ((rc = geom_gamma_build(&s->gamma_c, &s->walls_run, &par.kern, gdx, s->domain_lo, s->domain_hi, err)))
+    return rc;
+  s->sph_work = core_alloc(2 * s->fluid.cap * sizeof(double));
+  sim_couple_voidage(s);
+  return CORE_OK;
+}
+
+void sim_couple_free(struct sim *s) {
+  couple_free(&s->couple);
+  geom_gamma_free(&s->gamma_c);
+  free(s->sph_work);
+  s->sph_work = NULL;
+}
+
+void sim_couple_voidage(struct sim *s) {
+  couple_bin(&s->couple, &s->grid, &s->gamma_c, &s->walls_run, &s->solid);
+  couple_voidage(&s->couple, &s->grid, &s->gamma_c, &s->walls_run, &s->solid, &s->fluid);
+}
+
+void sim_couple_forces(struct sim *s) {
+  couple_grain_forces(&s->couple, &s->grid, &s->fluid, &s->solid, s->dt, s->grains_held ? 0.0 : s->dt_last);
+  couple_fluid_forces(&s->couple, &s->grid, &s->fluid);
+}
+
+int sim_couple_grain_substeps(struct sim *s, double dt, struct sim_failure *fail) {
+  const int64_t n_sub = (int64_t)ceil(dt / s->dem_dt * (1.0 - 1e-12));
+  const double dts = dt / (double)(n_sub > 0 ? n_sub : 1);
+  s->dem_substeps = n_sub > 0 ? n_sub : 1;
+  for (int64_t i = 0; i < s->dem_substeps; i++) {
+    struct dem_fault f;
+    if (dem_step(&s->dem, &s->solid, s->walls_now, dts, &f) != CORE_OK) {
+      fail->step = s->step;
+      fail->time = s->t + (double)i * dts;
+      fail->id = f.id;
+      snprintf(fail->cause, sizeof fail->cause, "grain: %s", f.cause);
+      return CORE_ERR_UNSTABLE;
+    }
+  }
+  return CORE_OK;
+}
+
+/* The liquid's settling stage: damped liquid steps around the grains held
+ * at rest, v ← v/(1 + dt/τ), then at rest with the densities it found. */
+static int settle_liquid(struct sim *s, struct core_err *err) {
+  const struct config_time *tc = &s->cfg->time;
+  const double tau = tc->settle_damping > 0.0 ? tc->settle_damping : 0.1 * tc->settle_liquid;
+  struct part_fluid *p = &s->fluid;
+  struct sim_failure fail;
+  const double t0 = s->t;
+  const int64_t step0 = s->step;
+  s->grains_held = 1;
+  int rc = CORE_OK;
+  while (s->t - t0 < tc->settle_liquid * (1.0 - 1e-12)) {
+    if ((rc = sim_step(s, tc->settle_liquid - (s->t - t0), &fail)) != CORE_OK) {
+      rc = core_fail(err, CORE_ERR_UNSTABLE,
+                     "%s: time.settle_liquid: the liquid's settling went unstable at t = %.6g s (particle %lld: %s)",
+                     s->cfg->path, fail.time, (long long)fail.id, fail.cause);
+      break;
+    }
+    const double damp = 1.0 / (1.0 + s->dt / tau);
+    for (size_t a = 0; a < p->n_local; a++) {
+      p->vx[a] *= damp;
+      p->vy[a] *= damp;
+      p->vz[a] *= damp;
+    }
+  }
+  s->grains_held = 0;
+  s->settle_liquid_steps = s->step - step0;
+  memcpy(p->dens_eval, p->dens, p->n_local * sizeof(double));
+  return rc;
+}
+
+int sim_couple_settle(struct sim *s, struct core_err *err) {
+  const struct config_time *tc = &s->cfg->time;
+  if (!(tc->settle > 0.0) && !(tc->settle_liquid > 0.0)) return CORE_OK;
+  struct part_solid *g = &s->solid;
+  /* the bed settles dry (the liquid does not exist yet): no held force */
+  for (size_t k = 0; k < g->n_local; k++) {
+    g->hx[k] = g->hy[k] = g->hz[k] = 0.0;
+    g->fpx[k] = g->fpy[k] = g->fpz[k] = 0.0;
+    g->fdx[k] = g->fdy[k] = g->fdz[k] = 0.0;
+  }
+  if (tc->settle > 0.0) {
+    const double dt_liquid = s->dt;
+    s->dt = s->dem_dt;
+    int rc = sim_grains_settle(s, err);
+    s->dt = dt_liquid;
+    if (rc) return rc;
+  }
+  /* the liquid takes the settled bed's voidage into its masses */
+  struct part_fluid *p = &s->fluid;
+  const size_t bytes = p->n_local * sizeof(double);
+  sim_couple_voidage(s);
+  sim_set_initial_density(s);
+  sim_evaluate(s);
+  sim_dt_from_limits(s);
+  if (tc->settle_liquid > 0.0) {
+    const int64_t grain_steps = s->step;
+    const uint64_t clamps = s->wall_clamps;
+    int rc = settle_liquid(s, err);
+    if (rc) return rc;
+    s->settle_clamps = s->wall_clamps - clamps;
+    s->step = grain_steps;
+  }
+  /* at rest at t = 0 */
+  s->dt_last = 0.0;
+  memset(p->vx, 0, bytes), memset(p->vy, 0, bytes), memset(p->vz, 0, bytes);
+  memset(p->wx, 0, bytes), memset(p->wy, 0, bytes), memset(p->wz, 0, bytes);
+  s->t = 0.0;
+  s->step = 0;
+  s->wall_clamps = 0;
+  sim_evaluate(s);
+  sim_dt_from_limits(s);
+  return CORE_OK;
+}
