@@ -116,6 +116,21 @@ static void on_step(void *ctx, const struct sim *s, double steps_per_s) {
 static void print_check_fluid(const struct sim *s);
 static void print_check_grains(const struct sim *s);
 
+static void print_check_coupling(const struct sim *s) {
+  const struct config_case *c = s->cfg;
+  const struct couple *cp = &s->couple;
+  printf("coupling      drag %s, h_c = %g m (%.3g h, support %g m), voidage floor %g, smallest voidage now %.3g\n",
+         couple_drag_name(cp->par.drag), cp->par.kern.h, cp->par.kern.h / s->sph.kern.h, cp->par.kern.support,
+         cp->par.eps_min, cp->ext.min_eps);
+  printf("time step     liquid dt = %.3g s set by %s (cfl %.3g, force %.3g, viscous %.3g, drag %.3g); grains "
+         "dt = %.3g s (contact), %.0f sub-steps per liquid step\n",
+         s->dt, sim_dt_limit_name(s->dt_limit), s->dt_limits[SIM_DT_CFL], s->dt_limits[SIM_DT_FORCE],
+         s->dt_limits[SIM_DT_VISCOUS], s->dt_limits[SIM_DT_DRAG], s->dem_dt, ceil(s->dt / s->dem_dt * (1.0 - 1e-12)));
+  if (c->time.settle_liquid > 0.0)
+    printf("settling      then the liquid %g s around the grains held still (velocities damped, tau = %g s)\n",
+           c->time.settle_liquid, c->time.settle_damping > 0 ? c->time.settle_damping : 0.1 * c->time.settle_liquid);
+}
+
 static void print_check(const struct sim *s) {
   const struct config_case *c = s->cfg;
   printf("case          %s (%s)\n", c->name, c->path);
@@ -123,6 +138,7 @@ static void print_check(const struct sim *s) {
          s->domain_hi[0], s->domain_lo[1], s->domain_hi[1], s->domain_lo[2], s->domain_hi[2]);
   if (s->has_grains) print_check_grains(s);
   if (s->has_fluid) print_check_fluid(s);
+  if (s->coupled) print_check_coupling(s);
   printf("run           to t = %g s: about %.0f steps, output every %g s\n", c->time.end, c->time.end / s->dt,
          c->output.interval);
   printf("memory        %.1f MB (%d bytes per liquid particle, %d per grain, + grids)\n",
@@ -138,10 +154,11 @@ static void print_check_fluid(const struct sim *s) {
          s->sph.kern.h / c->fluid.dx, s->sph.kern.support);
   printf("sound speed   c0 = %g m/s (%s; liquid height %g m)\n", s->sph.c0,
          c->fluid.sound_speed > 0 ? "set in case" : "10 x sqrt(2 g H)", s->fluid_height);
-  printf("time step     dt = %.3g s set by %s (cfl %.3g, force %.3g, viscous %.3g)\n", s->dt,
+  if (!s->coupled)
+    printf("time step     dt = %.3g s set by %s (cfl %.3g, force %.3g, viscous %.3g)\n", s->dt,
          sim_dt_limit_name(s->dt_limit), s->dt_limits[SIM_DT_CFL], s->dt_limits[SIM_DT_FORCE],
          s->dt_limits[SIM_DT_VISCOUS]);
-  if (c->time.settle > 0.0)
+  if (c->time.settle > 0.0 && !s->coupled)
     printf("settling      %g s before t = 0, velocities damped with tau = %g s\n", c->time.settle,
            c->time.settle_damping > 0 ? c->time.settle_damping : 0.1 * c->time.settle);
   printf("gamma grid    %zu residual nodes, built in %.2f s\n", s->gamma.n_residual_nodes, s->gamma.build_seconds);
@@ -160,7 +177,8 @@ static void print_check_grains(const struct sim *s) {
          c->grains.regions.n_obj, dmin, dmax, mass, c->grains.n_materials);
   printf("contacts      %s, Verlet skin %g m%s\n", dem_model_name(s->dem_par.model), s->dem_par.skin,
          c->periodic[0] || c->periodic[1] || c->periodic[2] ? ", periodic" : "");
-  printf("time step     dt = %.3g s set by %s (shortest contact time t_c = %.3g s, dt = %g t_c)\n", s->dt,
+  if (!s->coupled)
+    printf("time step     dt = %.3g s set by %s (shortest contact time t_c = %.3g s, dt = %g t_c)\n", s->dt,
          sim_dt_limit_name(s->dt_limit), s->dem_tc, c->grains.dt_factor);
   if (c->time.settle > 0.0)
     printf("settling      up to %g s before t = 0, until every grain is slower than %g m/s\n",

@@ -94,9 +94,12 @@ static int write_frame(const struct sim *s, struct run_out *o, struct core_err *
       {"gamma", IO_F64, 1, {p->gamma, NULL, NULL}, 0},
       {"wall_distance", IO_F64, 1, {p->phi, NULL, NULL}, 0},
       {"neighbours", IO_I32, 1, {p->n_nbr, NULL, NULL}, 0},
+      /* with grains (last: left out without them); density above is the mixture's n = ε ρ */
+      {"voidage", IO_F64, 1, {p->eps, NULL, NULL}, 0},
+      {"grain_force_accel", IO_F64, 3, {p->cax, p->cay, p->caz}, 0},
   };
-  return write_points(s, o, "fluid", &o->pvd, p->n_local, p->x, p->y, p->z, fields,
-                      (int)(sizeof fields / sizeof fields[0]), err);
+  const int n_fields = (int)(sizeof fields / sizeof fields[0]) - (s->coupled ? 0 : 2);
+  return write_points(s, o, "fluid", &o->pvd, p->n_local, p->x, p->y, p->z, fields, n_fields, err);
 }
 
 static int write_solid_frame(const struct sim *s, struct run_out *o, struct core_err *err) {
@@ -109,9 +112,14 @@ static int write_solid_frame(const struct sim *s, struct run_out *o, struct core
       {"force", IO_F64, 3, {p->fx, p->fy, p->fz}, 0},
       {"contacts", IO_I32, 1, {p->n_contact, NULL, NULL}, 0},
       {"material", IO_I32, 1, {p->mat, NULL, NULL}, 0},
+      /* with liquid (last: left out without it) */
+      {"pressure_force", IO_F64, 3, {p->fpx, p->fpy, p->fpz}, 0},
+      {"drag_force", IO_F64, 3, {p->fdx, p->fdy, p->fdz}, 0},
+      {"voidage", IO_F64, 1, {p->eps, NULL, NULL}, 0},
+      {"liquid_velocity", IO_F64, 3, {p->ulx, p->uly, p->ulz}, 0},
   };
-  return write_points(s, o, "solid", &o->solid_pvd, p->n_local, p->x, p->y, p->z, fields,
-                      (int)(sizeof fields / sizeof fields[0]), err);
+  const int n_fields = (int)(sizeof fields / sizeof fields[0]) - (s->coupled ? 0 : 4);
+  return write_points(s, o, "solid", &o->solid_pvd, p->n_local, p->x, p->y, p->z, fields, n_fields, err);
 }
 
 static void probe_row(const struct sim *s, struct run_out *o) {
@@ -237,9 +245,21 @@ static void log_header(const struct sim *s, struct run_out *o) {
   if (s->has_grains) {
     run_log(o, "grains: %zu, model %s, skin %g m", s->solid.n_local, dem_model_name(s->dem_par.model),
             s->dem_par.skin);
-    run_log(o, "dt = %.3g s set by %s (contact time t_c = %.3g s, dt_factor %g)", s->dt,
-            sim_dt_limit_name(s->dt_limit), s->dem_tc, cfg->grains.dt_factor);
+    if (s->coupled)
+      run_log(o, "grain dt = %.3g s (contact time t_c = %.3g s, dt_factor %g): %.0f sub-steps per liquid step",
+              s->dem_dt, s->dem_tc, cfg->grains.dt_factor, ceil(s->dt / s->dem_dt * (1.0 - 1e-12)));
+    else
+      run_log(o, "dt = %.3g s set by %s (contact time t_c = %.3g s, dt_factor %g)", s->dt,
+              sim_dt_limit_name(s->dt_limit), s->dem_tc, cfg->grains.dt_factor);
   }
+  if (s->coupled)
+    run_log(o, "coupling: drag %s, h_c = %g m, voidage floor %g; drag limit %.3g s (liquid side; the grains' drag "
+            "is implicit, K/M up to %.3g 1/s), smallest voidage %.3g",
+            couple_drag_name(s->couple.par.drag), s->couple.par.kern.h, s->couple.par.eps_min,
+            s->dt_limits[SIM_DT_DRAG], s->couple.ext.max_grain_rate, s->couple.ext.min_eps);
+  if (s->coupled && cfg->time.settle_liquid > 0.0)
+    run_log(o, "the liquid settled %g s around the grains held still: %lld steps, %llu wall clamps",
+            cfg->time.settle_liquid, (long long)s->settle_liquid_steps, (unsigned long long)s->settle_clamps);
   if (cfg->time.settle > 0.0)
     run_log(o, "settled for %g s (of at most %g) before t = 0: %lld steps, %llu wall clamps", s->settle_time,
             cfg->time.settle, (long long)s->settle_steps, (unsigned long long)s->settle_clamps);

@@ -40,3 +40,13 @@ add_test(NAME repose_heap
           --demsph $<TARGET_FILE:demsph> --case ${CMAKE_SOURCE_DIR}/cases/repose.yaml
           --out ${CMAKE_BINARY_DIR}/repose)
 set_tests_properties(repose_heap PROPERTIES LABELS "slow" TIMEOUT 1500)
+
+# The main job, short: the solid-liquid dam break to t = 0.15 s from its settled
+# bed, through the validation script; passes if the run ends cleanly and the
+# liquid front runs ahead of the bed toe (validation/README.md).
+add_test(NAME dambreak_solid_liquid_short
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/validation/dambreak_solid_liquid.py
+          --demsph $<TARGET_FILE:demsph> --case ${CMAKE_SOURCE_DIR}/cases/dambreak-solid-liquid.yaml
+          --out ${CMAKE_BINARY_DIR}/dambreak-solid-liquid-short
+          --set time.end=0.15 --set output.interval=0.01 --snapshots 0.05 0.1 0.15)
+set_tests_properties(dambreak_solid_liquid_short PROPERTIES LABELS "slow" TIMEOUT 1200)
