@@ -119,9 +119,9 @@ static void print_check_grains(const struct sim *s);
 static void print_check_coupling(const struct sim *s) {
   const struct config_case *c = s->cfg;
   const struct couple *cp = &s->couple;
-  printf("coupling      drag %s, h_c = %g m (%.3g h, support %g m), voidage floor %g, smallest voidage now %.3g\n",
+  printf("coupling      drag %s, h_c = %g m (%.3g h, support %g m), voidage floor %g, smallest voidage %.3g%s\n",
          couple_drag_name(cp->par.drag), cp->par.kern.h, cp->par.kern.h / s->sph.kern.h, cp->par.kern.support,
-         cp->par.eps_min, cp->ext.min_eps);
+         cp->par.eps_min, cp->ext.min_eps, c->time.settle > 0.0 ? " (as filled, before the grains settle)" : "");
   printf("time step     liquid dt = %.3g s set by %s (cfl %.3g, force %.3g, viscous %.3g, drag %.3g); grains "
          "dt = %.3g s (contact), %.0f sub-steps per liquid step\n",
          s->dt, sim_dt_limit_name(s->dt_limit), s->dt_limits[SIM_DT_CFL], s->dt_limits[SIM_DT_FORCE],
