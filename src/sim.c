@@ -238,6 +238,38 @@ double sim_dt_from_limits(struct sim *s) {
   return dt;
 }
 
+int sim_damped_steps(struct sim *s, double duration, double tau, const char *stage, struct core_err *err) {
+  struct part_fluid *p = &s->fluid;
+  struct sim_failure fail;
+  const double t0 = s->t;
+  while (s->t - t0 < duration * (1.0 - 1e-12)) {
+    if (sim_step(s, duration - (s->t - t0), &fail) != CORE_OK)
+      return core_fail(err, CORE_ERR_UNSTABLE, "%s: %s went unstable at t = %.6g s (particle %lld: %s)",
+                       s->cfg->path, stage, fail.time, (long long)fail.id, fail.cause);
+    const double damp = 1.0 / (1.0 + s->dt / tau);
+    for (size_t a = 0; a < p->n_local; a++) {
+      p->vx[a] *= damp;
+      p->vy[a] *= damp;
+      p->vz[a] *= damp;
+    }
+  }
+  return CORE_OK;
+}
+
+void sim_restart_at_rest(struct sim *s) {
+  struct part_fluid *p = &s->fluid;
+  const size_t bytes = p->n_local * sizeof(double);
+  memset(p->vx, 0, bytes), memset(p->vy, 0, bytes), memset(p->vz, 0, bytes);
+  memset(p->wx, 0, bytes), memset(p->wy, 0, bytes), memset(p->wz, 0, bytes);
+  memcpy(p->dens_eval, p->dens, bytes);
+  s->t = 0.0;
+  s->step = 0;
+  s->wall_clamps = 0;
+  s->dt_last = 0.0;
+  sim_evaluate(s);
+  sim_dt_from_limits(s);
+}
+
 /* Settling stage (time.settle): the case runs with its velocities damped,
  * v ← v/(1 + dt/τ) after every step, so that the liquid finds the discrete
  * equilibrium of its walls; then time restarts at 0 with the liquid at rest
@@ -249,34 +281,11 @@ int sim_settle(struct sim *s, struct core_err *err) {
   if (!s->has_fluid) return sim_grains_settle(s, err);
   s->settle_time = tc->settle;
   const double tau = tc->settle_damping > 0.0 ? tc->settle_damping : 0.1 * tc->settle;
-  struct part_fluid *p = &s->fluid;
-  struct sim_failure fail;
-  while (s->t < tc->settle * (1.0 - 1e-12)) {
-    if (sim_step(s, tc->settle - s->t, &fail) != CORE_OK)
-      return core_fail(err, CORE_ERR_UNSTABLE,
-                       "%s: time.settle: the settling stage went unstable at t = %.6g s (particle %lld: %s)",
-                       s->cfg->path, fail.time, (long long)fail.id, fail.cause);
-    const double damp = 1.0 / (1.0 + s->dt / tau);
-    for (size_t a = 0; a < p->n_local; a++) {
-      p->vx[a] *= damp;
-      p->vy[a] *= damp;
-      p->vz[a] *= damp;
-    }
-  }
+  int rc = sim_damped_steps(s, tc->settle, tau, "time.settle: the settling stage", err);
+  if (rc) return rc;
   s->settle_steps = s->step;
   s->settle_clamps = s->wall_clamps;
-  memset(p->vx, 0, p->n_local * sizeof(double));
-  memset(p->vy, 0, p->n_local * sizeof(double));
-  memset(p->vz, 0, p->n_local * sizeof(double));
-  memcpy(p->wx, p->vx, p->n_local * sizeof(double));
-  memcpy(p->wy, p->vy, p->n_local * sizeof(double));
-  memcpy(p->wz, p->vz, p->n_local * sizeof(double));
-  memcpy(p->dens_eval, p->dens, p->n_local * sizeof(double));
-  s->t = 0.0;
-  s->step = 0;
-  s->wall_clamps = 0;
-  sim_evaluate(s);
-  sim_dt_from_limits(s);
+  sim_restart_at_rest(s);
   return CORE_OK;
 }
 

@@ -112,6 +112,12 @@ int sim_couple_grain_substeps(struct sim *s, double dt, struct sim_failure *fail
  * settles around the grains held at rest (time.settle_liquid, damped) and
  * starts at rest. A no-op without either stage. */
 int sim_couple_settle(struct sim *s, struct core_err *err);
+/* Damped liquid steps (v ← v/(1 + dt/τ) after each) for `duration` seconds
+ * from now; `stage` names the stage in the error (sim.c). */
+int sim_damped_steps(struct sim *s, double duration, double tau, const char *stage, struct core_err *err);
+/* The liquid at rest where it is (v = w = 0, its densities as they are),
+ * time, steps and clamp count back to 0, forces and dt evaluated (sim.c). */
+void sim_restart_at_rest(struct sim *s);
 /* Forces and extremes of the current state (sim.c). */
 void sim_evaluate(struct sim *s);
 /* Hydrostatic densities and masses of the liquid (with the current voidage). */

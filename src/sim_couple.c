@@ -90,37 +90,6 @@ int sim_couple_grain_substeps(struct sim *s, double dt, struct sim_failure *fail
   return CORE_OK;
 }
 
-/* The liquid's settling stage: damped liquid steps around the grains held
- * at rest, v ← v/(1 + dt/τ), then at rest with the densities it found. */
-static int settle_liquid(struct sim *s, struct core_err *err) {
-  const struct config_time *tc = &s->cfg->time;
-  const double tau = tc->settle_damping > 0.0 ? tc->settle_damping : 0.1 * tc->settle_liquid;
-  struct part_fluid *p = &s->fluid;
-  struct sim_failure fail;
-  const double t0 = s->t;
-  const int64_t step0 = s->step;
-  s->grains_held = 1;
-  int rc = CORE_OK;
-  while (s->t - t0 < tc->settle_liquid * (1.0 - 1e-12)) {
-    if ((rc = sim_step(s, tc->settle_liquid - (s->t - t0), &fail)) != CORE_OK) {
-      rc = core_fail(err, CORE_ERR_UNSTABLE,
-                     "%s: time.settle_liquid: the liquid's settling went unstable at t = %.6g s (particle %lld: %s)",
-                     s->cfg->path, fail.time, (long long)fail.id, fail.cause);
-      break;
-    }
-    const double damp = 1.0 / (1.0 + s->dt / tau);
-    for (size_t a = 0; a < p->n_local; a++) {
-      p->vx[a] *= damp;
-      p->vy[a] *= damp;
-      p->vz[a] *= damp;
-    }
-  }
-  s->grains_held = 0;
-  s->settle_liquid_steps = s->step - step0;
-  memcpy(p->dens_eval, p->dens, p->n_local * sizeof(double));
-  return rc;
-}
-
 int sim_couple_settle(struct sim *s, struct core_err *err) {
   const struct config_time *tc = &s->cfg->time;
   if (!(tc->settle > 0.0) && !(tc->settle_liquid > 0.0)) return CORE_OK;
@@ -139,28 +108,22 @@ int sim_couple_settle(struct sim *s, struct core_err *err) {
     if (rc) return rc;
   }
   /* the liquid takes the settled bed's voidage into its masses */
-  struct part_fluid *p = &s->fluid;
-  const size_t bytes = p->n_local * sizeof(double);
   sim_couple_voidage(s);
   sim_set_initial_density(s);
   sim_evaluate(s);
   sim_dt_from_limits(s);
   if (tc->settle_liquid > 0.0) {
-    const int64_t grain_steps = s->step;
+    /* damped liquid steps around the grains held at rest */
+    const int64_t steps = s->step;
     const uint64_t clamps = s->wall_clamps;
-    int rc = settle_liquid(s, err);
+    const double tau = tc->settle_damping > 0.0 ? tc->settle_damping : 0.1 * tc->settle_liquid;
+    s->grains_held = 1;
+    int rc = sim_damped_steps(s, tc->settle_liquid, tau, "time.settle_liquid: the liquid's settling", err);
+    s->grains_held = 0;
     if (rc) return rc;
+    s->settle_liquid_steps = s->step - steps;
     s->settle_clamps = s->wall_clamps - clamps;
-    s->step = grain_steps;
   }
-  /* at rest at t = 0 */
-  s->dt_last = 0.0;
-  memset(p->vx, 0, bytes), memset(p->vy, 0, bytes), memset(p->vz, 0, bytes);
-  memset(p->wx, 0, bytes), memset(p->wy, 0, bytes), memset(p->wz, 0, bytes);
-  s->t = 0.0;
-  s->step = 0;
-  s->wall_clamps = 0;
-  sim_evaluate(s);
-  sim_dt_from_limits(s);
+  sim_restart_at_rest(s);
   return CORE_OK;
 }
