@@ -167,6 +167,33 @@ static struct couple_kern kern_of(const struct couple *c) {
   return (struct couple_kern){k->inv_h, k->sigma, k->sigma_f};
 }
 
+/* The gathers' walk: the candidates (positions px, py, pz of a CSR `start`
+ * over g's cells) in the strips within `supp` of x, filtered into hit
+ * buffers that `flush` sums (into its ctx) whenever one is full and at the
+ * end. Returns the number of strips (0: nothing within reach). */
+typedef void (*couple_flush_fn)(void *ctx, struct couple_hits *h, size_t m);
+static int couple_gather(const struct nbr_grid *g, const uint32_t *start, const double *px, const double *py,
+                         const double *pz, const double x[3], double supp, couple_flush_fn flush, void *ctx) {
+  uint32_t begin[COUPLE_MAX_STRIPS], end[COUPLE_MAX_STRIPS];
+  const int ns = couple_strips(g, start, x, supp, begin, end, COUPLE_MAX_STRIPS);
+  struct couple_hits h;
+  size_t m = 0;
+  for (int st = 0; st < ns; st++)
+    for (uint32_t j = begin[st]; j < end[st];) {
+      m = couple_filter(px, py, pz, &j, end[st], x, supp * supp, &h, m);
+      if (m + 8 > COUPLE_BUF) flush(ctx, &h, m), m = 0;
+    }
+  if (m) flush(ctx, &h, m);
+  return ns;
+}
+
+/* What the liquid side's flushes need: the solver, its kernel and 4 lane sums. */
+struct lanes4_ctx {
+  const struct couple *c;
+  const struct couple_kern *kk;
+  double (*acc)[COUPLE_LANES];
+};
+
 /* Φ_a = Σ_k V_k W and ∇Φ_a = Σ_k V_k ∇_a W of hit j (d = x_k − x_a in the buffer). */
 static inline __attribute__((always_inline)) void voidage_terms(const struct couple *c, const struct couple_kern *kk,
                                                                 const struct couple_hits *h, size_t j, int l,
@@ -180,11 +207,11 @@ static inline __attribute__((always_inline)) void voidage_terms(const struct cou
   acc[3][l] += vf * h->d2[j];
 }
 
-static void voidage_flush(const struct couple *c, const struct couple_kern *kk, struct couple_hits *h, size_t m,
-                          double acc[4][COUPLE_LANES]) {
+static void voidage_flush(void *ctx, struct couple_hits *h, size_t m) {
+  const struct lanes4_ctx *x = ctx;
   const size_t mp = couple_hits_pad(h, m);
   for (size_t j = 0; j < mp; j += COUPLE_LANES)
-    for (int l = 0; l < COUPLE_LANES; l++) voidage_terms(c, kk, h, j + (size_t)l, l, acc);
+    for (int l = 0; l < COUPLE_LANES; l++) voidage_terms(x->c, x->kk, h, j + (size_t)l, l, x->acc);
 }
 
 void couple_voidage(struct couple *c, const struct nbr_grid *g, const struct geom_gamma *gg_c,
@@ -193,24 +220,16 @@ void couple_voidage(struct couple *c, const struct nbr_grid *g, const struct geo
   const size_t n = p->n_local;
   reserve_fluid(c, p->n);
   const struct couple_kern kk = kern_of(c);
-  const double supp = c->par.kern.support, supp2 = supp * supp, eps_min = c->par.eps_min;
+  const double supp = c->par.kern.support, eps_min = c->par.eps_min;
   double min_eps = 1.0;
 #pragma omp parallel for schedule(dynamic, 256) reduction(min : min_eps)
   for (size_t a = 0; a < n; a++) {
     const double x[3] = {p->x[a], p->y[a], p->z[a]};
-    uint32_t begin[COUPLE_MAX_STRIPS], end[COUPLE_MAX_STRIPS];
-    const int ns = couple_strips(g, c->cell_start, x, supp, begin, end, COUPLE_MAX_STRIPS);
     /* Φ_a and ∇Φ_a: the liquid particle's pressure pairs with the grains are
      * (m_a p_a/(n_a γ_c,a)) times the latter (couple_fluid_forces) */
     double acc[4][COUPLE_LANES] = {{0}};
-    struct couple_hits h;
-    size_t m = 0;
-    for (int st = 0; st < ns; st++)
-      for (uint32_t j = begin[st]; j < end[st];) {
-        m = couple_filter(c->bx, c->by, c->bz, &j, end[st], x, supp2, &h, m);
-        if (m + 8 > COUPLE_BUF) voidage_flush(c, &kk, &h, m, acc), m = 0;
-      }
-    if (m) voidage_flush(c, &kk, &h, m, acc);
+    struct lanes4_ctx ctx = {c, &kk, acc};
+    const int ns = couple_gather(g, c->cell_start, c->bx, c->by, c->bz, x, supp, voidage_flush, &ctx);
     double *gp = c->grad_phi + 3 * a;
     gp[0] = couple_lane_sum(acc[1]), gp[1] = couple_lane_sum(acc[2]), gp[2] = couple_lane_sum(acc[3]);
     /* normalised by the particle's own kernel share inside the walls, so that
@@ -276,37 +295,35 @@ static inline __attribute__((always_inline)) void shepard_terms(const struct cou
   acc[SH_B1Z][l] += b1 * d2;
 }
 
-static void shepard_flush(const struct couple *c, const struct couple_kern *kk, const struct part_fluid *p,
-                          const double gr[3], struct couple_hits *h, size_t m, double acc[SH_N][COUPLE_LANES],
-                          int wall) {
+struct shepard_ctx {
+  const struct couple *c;
+  const struct couple_kern *kk;
+  const struct part_fluid *p;
+  const double *gr;
+  double (*acc)[COUPLE_LANES];
+  int wall; /* the grain's kernel is cut by a wall: the background pairs too */
+};
+
+static void shepard_flush(void *ctx, struct couple_hits *h, size_t m) {
+  const struct shepard_ctx *x = ctx;
   const size_t mp = couple_hits_pad(h, m);
-  if (wall) {
+  if (x->wall) {
     for (size_t j = 0; j < mp; j += COUPLE_LANES)
-      for (int l = 0; l < COUPLE_LANES; l++) shepard_terms(c, kk, p, gr, h, j + (size_t)l, l, acc, 1);
+      for (int l = 0; l < COUPLE_LANES; l++) shepard_terms(x->c, x->kk, x->p, x->gr, h, j + (size_t)l, l, x->acc, 1);
   } else {
     for (size_t j = 0; j < mp; j += COUPLE_LANES)
-      for (int l = 0; l < COUPLE_LANES; l++) shepard_terms(c, kk, p, gr, h, j + (size_t)l, l, acc, 0);
+      for (int l = 0; l < COUPLE_LANES; l++) shepard_terms(x->c, x->kk, x->p, x->gr, h, j + (size_t)l, l, x->acc, 0);
   }
 }
 
 static void grain_shepard(const struct couple *c, const struct nbr_grid *g, const struct part_fluid *p,
                           const struct part_solid *s, size_t k, double sum[SH_N]) {
   const struct couple_kern kk = kern_of(c);
-  const double *gr = c->par.gravity, supp = c->par.kern.support;
   const double x[3] = {s->x[k], s->y[k], s->z[k]};
-  uint32_t begin[COUPLE_MAX_STRIPS], end[COUPLE_MAX_STRIPS];
-  const int ns = couple_strips(g, g->start, x, supp, begin, end, COUPLE_MAX_STRIPS);
   double acc[SH_N][COUPLE_LANES] = {{0}};
   /* grains whose kernel a wall cuts also sum the background pairs of their wall term */
-  const int wall = c->gamma_k[k] < COUPLE_GAMMA_BULK;
-  struct couple_hits h;
-  size_t m = 0;
-  for (int st = 0; st < ns; st++)
-    for (uint32_t j = begin[st]; j < end[st];) {
-      m = couple_filter(p->x, p->y, p->z, &j, end[st], x, supp * supp, &h, m);
-      if (m + 8 > COUPLE_BUF) shepard_flush(c, &kk, p, gr, &h, m, acc, wall), m = 0;
-    }
-  if (m) shepard_flush(c, &kk, p, gr, &h, m, acc, wall);
+  struct shepard_ctx ctx = {c, &kk, p, c->par.gravity, acc, c->gamma_k[k] < COUPLE_GAMMA_BULK};
+  couple_gather(g, g->start, p->x, p->y, p->z, x, c->par.kern.support, shepard_flush, &ctx);
   for (int q = 0; q < SH_N; q++) sum[q] = couple_lane_sum(acc[q]);
 }
 
@@ -426,11 +443,11 @@ static inline __attribute__((always_inline)) void drag_terms(const struct couple
   acc[3][l] += kw * c->bvz[i];
 }
 
-static void drag_flush(const struct couple *c, const struct couple_kern *kk, struct couple_hits *h, size_t m,
-                       double acc[4][COUPLE_LANES]) {
+static void drag_flush(void *ctx, struct couple_hits *h, size_t m) {
+  const struct lanes4_ctx *x = ctx;
   const size_t mp = couple_hits_pad(h, m);
   for (size_t j = 0; j < mp; j += COUPLE_LANES)
-    for (int l = 0; l < COUPLE_LANES; l++) drag_terms(c, kk, h, j + (size_t)l, l, acc);
+    for (int l = 0; l < COUPLE_LANES; l++) drag_terms(x->c, x->kk, h, j + (size_t)l, l, x->acc);
 }
 
 void couple_fluid_forces(struct couple *c, const struct nbr_grid *g, struct part_fluid *p) {
@@ -451,22 +468,14 @@ void couple_fluid_forces(struct couple *c, const struct nbr_grid *g, struct part
 #pragma omp parallel for schedule(dynamic, 256) reduction(max : max_rate)
   for (size_t a = 0; a < n; a++) {
     const double x[3] = {p->x[a], p->y[a], p->z[a]};
-    uint32_t begin[COUPLE_MAX_STRIPS], end[COUPLE_MAX_STRIPS];
-    const int ns = couple_strips(g, c->cell_start, x, supp, begin, end, COUPLE_MAX_STRIPS);
+    /* drag pairs K̃_k (V_a W/S_k)(u_a − v_k), summed as V_a (u_a A − B) */
+    double acc[4][COUPLE_LANES] = {{0}};
+    struct lanes4_ctx ctx = {c, &kk, acc};
+    const int ns = couple_gather(g, c->cell_start, c->bx, c->by, c->bz, x, supp, drag_flush, &ctx);
     if (ns == 0) {
       p->cax[a] = p->cay[a] = p->caz[a] = 0.0;
       continue;
     }
-    /* drag pairs K̃_k (V_a W/S_k)(u_a − v_k), summed as V_a (u_a A − B) */
-    double acc[4][COUPLE_LANES] = {{0}};
-    struct couple_hits h;
-    size_t m = 0;
-    for (int st = 0; st < ns; st++)
-      for (uint32_t j = begin[st]; j < end[st];) {
-        m = couple_filter(c->bx, c->by, c->bz, &j, end[st], x, supp * supp, &h, m);
-        if (m + 8 > COUPLE_BUF) drag_flush(c, &kk, &h, m, acc), m = 0;
-      }
-    if (m) drag_flush(c, &kk, &h, m, acc);
     const double A = couple_lane_sum(acc[0]);
     const double B[3] = {couple_lane_sum(acc[1]), couple_lane_sum(acc[2]), couple_lane_sum(acc[3])};
     const double vol = c->vol[a], pm = c->pm[a], *gp = c->grad_phi + 3 * a;
