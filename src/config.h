@@ -167,6 +167,15 @@ struct config_output {
   double log_interval; /* wall seconds between log lines when not on a terminal; default 10 */
 };
 
+/* When the run writes checkpoints (checkpoint_STEP.ckpt in the output
+ * directory; sim_run.c). Run control: may change when a run is resumed. */
+struct config_checkpoint {
+  int64_t every_steps;  /* every this many steps; 0 = never (default) */
+  double every_seconds; /* every this many seconds of wall-clock time; 0 = never; default 3600 */
+  int at_end;           /* one at the end of the run (default 1) */
+  int keep;             /* checkpoints kept in the directory (the newest); default 2, >= 1 */
+};
+
 /* What a probe measures: a liquid quantity at a point at every output
  * (probes.csv), or time averages of both phases over the cells of a box or
  * the bins of a segment (avg_NAME.csv, see diag_avg.h). */
@@ -230,6 +239,7 @@ struct config_case {
   struct config_coupling coupling;
   struct config_time time;
   struct config_output output;
+  struct config_checkpoint checkpoint;
   struct config_probe *probes;
   int n_probes;
   uint64_t hash;               /* xxh64 of the resolved case (used_case.yaml text) */
@@ -244,6 +254,16 @@ int config_load(const char *path, const char *const *sets, int n_sets, struct co
 /* The fully resolved case (every key, defaults included) as YAML text,
  * malloc'ed, NUL-terminated. config_load sets out->hash from this text. */
 char *config_dump(const struct config_case *c);
+
+/* The resolved case without its run-control keys (time.end, time.max_steps,
+ * output.*, checkpoint.*): what a resumed run must keep. Malloc'ed text in
+ * config_dump's form. */
+char *config_dump_physics(const struct config_case *c);
+
+/* The keys whose values differ between two dumps (config_dump's form), one
+ * "  key.path: OLD -> NEW" line each (at most `max_lines`, then a count) into
+ * a malloc'ed text; returns how many differ. */
+int config_dump_diff(const char *old_text, const char *new_text, int max_lines, char **report);
 
 void config_free(struct config_case *c);
 

@@ -1038,6 +1038,10 @@ static int decode_output(struct config_ctx *ctx, int id, void *arg) {
   return decode_section(ctx, id, &config_output_section, arg);
 }
 
+static int decode_checkpoint(struct config_ctx *ctx, int id, void *arg) {
+  return decode_section(ctx, id, &config_checkpoint_section, arg);
+}
+
 static int decode_name(struct config_ctx *ctx, int id, void *arg) {
   struct config_case *c = arg;
   return read_string(ctx, id, c->name, sizeof c->name);
@@ -1065,6 +1069,7 @@ int config_decode(struct config_ctx *ctx, struct config_case *c) {
       {"coupling", 0, decode_coupling, offsetof(struct config_case, coupling)},
       {"time", 1, decode_time, offsetof(struct config_case, time)},
       {"output", 1, decode_output, offsetof(struct config_case, output)},
+      {"checkpoint", 0, decode_checkpoint, offsetof(struct config_case, checkpoint)},
       {"probes", 0, decode_probes, 0},
   };
   yaml_node_t *root = yaml_document_get_root_node(ctx->doc);
@@ -1073,6 +1078,8 @@ int config_decode(struct config_ctx *ctx, struct config_case *c) {
   default_name(c->path, c->name, sizeof c->name);
   c->gravity[0] = 0, c->gravity[1] = 0, c->gravity[2] = -9.81;
   c->coupling.voidage_min = 0.2; /* the schema's defaults when `coupling:` is absent */
+  for (int i = 0; i < config_checkpoint_section.n_field; i++) /* and when `checkpoint:` is */
+    set_default(&config_checkpoint_section.field[i], &c->checkpoint);
   for (size_t i = 0; i < sizeof keys / sizeof keys[0] && status == CORE_OK; i++) {
     int value = lookup(ctx, 1, keys[i].key);
     if (!value && keys[i].required) status = fail_missing(ctx, 1, keys[i].key);

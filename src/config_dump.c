@@ -291,6 +291,109 @@ char *config_dump(const struct config_case *c) {
   put_rows(&o, &config_time_section, &c->time, 2, NULL);
   put(&o, "output:\n");
   put_rows(&o, &config_output_section, &c->output, 2, NULL);
+  put(&o, "checkpoint:\n");
+  put_rows(&o, &config_checkpoint_section, &c->checkpoint, 2, NULL);
   put_probes(&o, c);
   return o.s;
+}
+
+char *config_dump_physics(const struct config_case *c) {
+  /* a shallow copy: the dump only reads, and the run-control keys get fixed
+   * values so that changing them leaves the text alone */
+  struct config_case k = *c;
+  k.time.end = 1.0;
+  k.time.max_steps = 0;
+  memset(&k.output, 0, sizeof k.output);
+  memset(&k.checkpoint, 0, sizeof k.checkpoint);
+  return config_dump(&k);
+}
+
+/* One line of a dump as "path: value" with the path of its parents (by
+ * indentation; list items numbered), e.g. "walls.0.shape.box.min: [0, 0, 0]". */
+struct dump_line {
+  char path[512];
+  const char *value; /* into the text; up to the end of the line */
+  int value_len;
+};
+
+static int flatten_dump(const char *text, struct dump_line **out) {
+  struct {
+    int indent;
+    char key[128];
+    int items;
+  } stack[32];
+  int depth = 0, n = 0, cap = 0;
+  struct dump_line *lines = NULL;
+  for (const char *p = text; *p;) {
+    const char *eol = strchr(p, '\n');
+    const int len = eol ? (int)(eol - p) : (int)strlen(p);
+    int indent = 0;
+    while (indent < len && p[indent] == ' ') indent++;
+    const char *body = p + indent;
+    int blen = len - indent;
+    while (depth > 0 && stack[depth - 1].indent >= indent) depth--;
+    if (blen >= 2 && body[0] == '-' && body[1] == ' ') { /* a list item: numbered under its parent */
+      int idx = depth > 0 ? stack[depth - 1].items++ : 0;
+      if (depth < 32) {
+        stack[depth].indent = indent;
+        snprintf(stack[depth].key, sizeof stack[depth].key, "%d", idx);
+        stack[depth].items = 0;
+        depth++;
+      }
+      indent += 2, body += 2, blen -= 2;
+    }
+    const char *colon = memchr(body, ':', (size_t)blen);
+    if (blen > 0 && colon) {
+      if (n == cap) lines = core_realloc(lines, (size_t)(cap = cap ? 2 * cap : 256) * sizeof *lines);
+      struct dump_line *l = &lines[n++];
+      size_t at = 0;
+      l->path[0] = '\0';
+      for (int k = 0; k < depth; k++)
+        at += (size_t)snprintf(l->path + at, at < sizeof l->path ? sizeof l->path - at : 0, "%s.", stack[k].key);
+      if (at < sizeof l->path)
+        snprintf(l->path + at, sizeof l->path - at, "%.*s", (int)(colon - body), body);
+      l->value = colon + 1 + (colon + 1 < body + blen && colon[1] == ' ');
+      l->value_len = (int)(body + blen - l->value);
+      if (depth < 32) {
+        stack[depth].indent = indent;
+        snprintf(stack[depth].key, sizeof stack[depth].key, "%.*s", (int)(colon - body), body);
+        stack[depth].items = 0;
+        depth++;
+      }
+    }
+    p = eol ? eol + 1 : p + len;
+  }
+  *out = lines;
+  return n;
+}
+
+static const struct dump_line *find_line(const struct dump_line *l, int n, const char *path) {
+  for (int i = 0; i < n; i++)
+    if (!strcmp(l[i].path, path)) return &l[i];
+  return NULL;
+}
+
+int config_dump_diff(const char *old_text, const char *new_text, int max_lines, char **report) {
+  struct dump_line *a, *b;
+  const int na = flatten_dump(old_text, &a), nb = flatten_dump(new_text, &b);
+  struct out o = {core_alloc(256), 0, 256};
+  o.s[0] = '\0';
+  int count = 0;
+  for (int i = 0; i < na; i++) { /* changed or gone */
+    const struct dump_line *m = find_line(b, nb, a[i].path);
+    if (m && m->value_len == a[i].value_len && !memcmp(m->value, a[i].value, (size_t)m->value_len)) continue;
+    if (a[i].value_len == 0 && m) continue; /* a section heading present in both */
+    if (count++ < max_lines)
+      put(&o, "  %s: %.*s -> %.*s\n", a[i].path, a[i].value_len, a[i].value, m ? m->value_len : 7,
+          m ? m->value : "(gone)");
+  }
+  for (int i = 0; i < nb; i++) { /* new */
+    if (find_line(a, na, b[i].path)) continue;
+    if (count++ < max_lines) put(&o, "  %s: (none) -> %.*s\n", b[i].path, b[i].value_len, b[i].value);
+  }
+  if (count > max_lines) put(&o, "  ... and %d more\n", count - max_lines);
+  free(a);
+  free(b);
+  *report = o.s;
+  return count;
 }

@@ -26,7 +26,7 @@ _Static_assert(sizeof(enum config_probe_kind) == sizeof(int), "enum size");
 #define SECTION(rows) {rows, (int)(sizeof rows / sizeof rows[0])}
 
 const char *const config_top_keys[] = {"name", "gravity", "domain", "walls", "fluid", "grains",
-                                       "coupling", "time", "output", "probes", NULL};
+                                       "coupling", "time", "output", "checkpoint", "probes", NULL};
 const char *const config_shape_kinds[] = {"box",   "sphere", "cylinder",     "capsule",
                                           "plane", "mesh",   "union",        "intersection",
                                           "difference", NULL};
@@ -106,6 +106,15 @@ static const struct config_field output_rows[] = {
     NUM("log_interval", O, log_interval, 0, 10, BOUND_OPEN, 0, INF, BOUND_NONE),
 };
 #undef O
+
+#define CK struct config_checkpoint
+static const struct config_field checkpoint_rows[] = {
+    INT("every_steps", FIELD_INT64, CK, every_steps, 0, 0),
+    NUM("every_seconds", CK, every_seconds, 0, 3600, BOUND_CLOSED, 0, INF, BOUND_NONE),
+    BOOL("at_end", CK, at_end, 1),
+    INT("keep", FIELD_INT, CK, keep, 2, 1),
+};
+#undef CK
 
 static const struct config_field domain_rows[] = {
     VEC3("min", struct config_case, domain_lo, 1),
@@ -252,6 +261,7 @@ const struct config_section config_fluid_section = SECTION(fluid_rows);
 const struct config_section config_time_section = SECTION(time_rows);
 const struct config_section config_coupling_section = SECTION(coupling_rows);
 const struct config_section config_output_section = SECTION(output_rows);
+const struct config_section config_checkpoint_section = SECTION(checkpoint_rows);
 const struct config_section config_domain_section = SECTION(domain_rows);
 const struct config_section config_wall_section = SECTION(wall_rows);
 const struct config_section config_motion_section = SECTION(motion_rows);
