@@ -15,6 +15,7 @@
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <unistd.h>
+#include <xxhash.h>
 
 /* ------------------------------------------------------------------------ */
 /* atomic files                                                              */
@@ -479,6 +480,22 @@ int io_pvd_add(struct io_pvd *p, double time, const char *file, struct core_err 
   return pvd_write(p, err);
 }
 
+int io_pvd_set(struct io_pvd *p, size_t n, const double *time, const char (*file)[256], struct core_err *err) {
+  if (n > p->cap) {
+    p->time = core_realloc(p->time, n * sizeof *p->time);
+    p->file = core_realloc(p->file, n * sizeof *p->file);
+    p->cap = n;
+  }
+  for (size_t i = 0; i < n; i++) {
+    p->time[i] = time[i];
+    memcpy(p->file[i], file[i], sizeof p->file[i]);
+    p->file[i][sizeof p->file[i] - 1] = '\0';
+  }
+  p->n = n;
+  if (!p->path[0]) return core_fail(err, CORE_ERR_IO, "(.pvd): cannot write: path empty or too long");
+  return pvd_write(p, err);
+}
+
 void io_pvd_free(struct io_pvd *p) {
   free(p->time);
   free(p->file);
@@ -532,8 +549,62 @@ int io_csv_flush(struct io_csv *c, struct core_err *err) {
   return io_write_text(c->path, c->text ? c->text : "", err);
 }
 
+void io_csv_set_text(struct io_csv *c, const char *text, size_t len) {
+  c->len = 0;
+  csv_reserve(c, len + 1);
+  memcpy(c->text, text, len);
+  c->len = len;
+  c->text[len] = '\0';
+}
+
 void io_csv_free(struct io_csv *c) {
   free(c->text);
   c->text = NULL;
   c->len = c->cap = 0;
+}
+
+/* ------------------------------------------------------------------------ */
+/* manifest                                                                  */
+
+int io_file_hash(const char *path, uint64_t *hash, uint64_t *bytes, struct core_err *err) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return core_fail(err, CORE_ERR_IO, "%s: cannot read: %s", path, strerror(errno));
+  XXH64_state_t *st = XXH64_createState();
+  XXH64_reset(st, 0);
+  static const size_t chunk = 1u << 20;
+  char *buf = core_alloc(chunk);
+  uint64_t total = 0;
+  size_t k;
+  while ((k = fread(buf, 1, chunk, fp)) > 0) {
+    XXH64_update(st, buf, k);
+    total += k;
+  }
+  const int bad = ferror(fp);
+  fclose(fp);
+  free(buf);
+  *hash = XXH64_digest(st);
+  *bytes = total;
+  XXH64_freeState(st);
+  return bad ? core_fail(err, CORE_ERR_IO, "%s: read error", path) : CORE_OK;
+}
+
+int io_manifest_write(const char *dir, const char *const *names, int n, const char *comment, struct core_err *err) {
+  struct io_csv csv;
+  char path[4200], head[512];
+  snprintf(path, sizeof path, "%s/manifest.csv", dir);
+  snprintf(head, sizeof head, "# %s\nfile,bytes,xxh64", comment ? comment : "");
+  io_csv_init(&csv, path, head);
+  int rc = CORE_OK;
+  for (int i = 0; i < n && !rc; i++) {
+    char file[4200];
+    snprintf(file, sizeof file, "%s/%s", dir, names[i]);
+    struct stat st;
+    if (stat(file, &st) != 0 || !S_ISREG(st.st_mode)) continue;
+    uint64_t h = 0, b = 0;
+    rc = io_file_hash(file, &h, &b, err);
+    if (!rc) io_csv_row(&csv, "%s,%llu,%016llx", names[i], (unsigned long long)b, (unsigned long long)h);
+  }
+  if (!rc) rc = io_csv_flush(&csv, err);
+  io_csv_free(&csv);
+  return rc;
 }

@@ -60,6 +60,8 @@ void io_pvd_init(struct io_pvd *p, const char *path);
 /* Adds an entry and rewrites the .pvd atomically. */
 int io_pvd_add(struct io_pvd *p, double time, const char *file, struct core_err *err);
 void io_pvd_free(struct io_pvd *p);
+/* Replaces the entries by n given ones (a resumed run) and rewrites the .pvd. */
+int io_pvd_set(struct io_pvd *p, size_t n, const double *time, const char (*file)[256], struct core_err *err);
 
 /* --- CSV tables kept in memory and rewritten atomically on each flush --- */
 struct io_csv {
@@ -72,5 +74,14 @@ void io_csv_init(struct io_csv *c, const char *path, const char *header /* witho
 void io_csv_row(struct io_csv *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 int io_csv_flush(struct io_csv *c, struct core_err *err);
 void io_csv_free(struct io_csv *c);
+/* Replaces header and rows by `text` (a resumed run's table so far). */
+void io_csv_set_text(struct io_csv *c, const char *text, size_t len);
+
+/* --- manifest --- */
+/* Writes DIR/manifest.csv: a `# comment` line, then file,bytes,xxh64 for each
+ * of the named files (relative to dir) that exists, in the order given. */
+int io_manifest_write(const char *dir, const char *const *names, int n, const char *comment, struct core_err *err);
+/* xxh64 and size of a whole file; CORE_ERR_IO if it cannot be read. */
+int io_file_hash(const char *path, uint64_t *hash, uint64_t *bytes, struct core_err *err);
 
 #endif
