@@ -17,6 +17,7 @@ const char *core_status_name(int status) {
   case CORE_ERR_UNSTABLE: return "unstable run";
   case CORE_ERR_IO: return "i/o error";
   case CORE_ERR_MEMORY: return "out of memory";
+  case CORE_STOPPED: return "stopped by a signal";
   default: return "unknown status";
   }
 }

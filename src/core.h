@@ -16,6 +16,9 @@ enum core_status {
   CORE_ERR_UNSTABLE = 3,/* the run went unstable; last state written */
   CORE_ERR_IO = 4,      /* a file could not be read or written */
   CORE_ERR_MEMORY = 5,  /* an allocation failed or the case needs too much memory */
+  /* not an exit status: a run stopped by SIGINT / SIGTERM after writing its
+   * checkpoint; the program exits with 128 + the signal (130, 143) */
+  CORE_STOPPED = 6,
 };
 
 /* Human-readable name of a status, for logs. */

@@ -114,6 +114,18 @@ int dem_step(struct dem *d, struct part_solid *s, const struct geom *walls, doub
  * gate was removed). Call dem_forces after it. */
 void dem_rebuild(struct dem *d, struct part_solid *s, const struct geom *walls);
 
+/* The list as the last rebuild made it, for grains restored from a
+ * checkpoint taken between steps: the owned grains hold their state in the
+ * order of that rebuild, ref their positions at it, and `walls` stand where
+ * they stood then (walls->time). Rebuilds from those positions — the same
+ * list, faces and ghosts, bit for bit — then puts the grains back where they
+ * are now and sets the rebuild count. CORE_ERR_INPUT if the grains are not in
+ * the rebuild's order (the checkpoint does not belong to this list). */
+/* The walls' time at the last rebuild (what dem_restore_list needs with ref). */
+double dem_wall_time_ref(const struct dem *d);
+int dem_restore_list(struct dem *d, struct part_solid *s, const struct geom *walls, const double *const ref[3],
+                     int64_t n_rebuild, struct core_err *err);
+
 /* Kinetic energy (translation + rotation) of the owned grains [J], summed in a fixed order. */
 double dem_kinetic_energy(const struct part_solid *s);
 

@@ -544,3 +544,36 @@ int dem_list_rebuild(struct dem *d, struct part_solid *s, const struct geom *wal
   d->n_rebuild++;
   return CORE_OK;
 }
+
+int dem_restore_list(struct dem *d, struct part_solid *s, const struct geom *walls, const double *const ref[3],
+                     int64_t n_rebuild, struct core_err *err) {
+  const size_t nl = s->n_local, bytes = nl * sizeof(double);
+  double *now[3] = {s->x, s->y, s->z};
+  double *keep = core_alloc(3 * bytes + 1);
+  int64_t *ids = core_alloc(nl * sizeof(int64_t) + 1);
+  memcpy(ids, s->id, nl * sizeof(int64_t));
+  for (int k = 0; k < 3; k++) {
+    memcpy(keep + k * nl, now[k], bytes);
+    memcpy(now[k], ref[k], bytes);
+  }
+  dem_faces_classify(d->work, walls, d->lo, d->hi);
+  struct dem_fault fault;
+  int rc = dem_list_rebuild(d, s, walls, &fault);
+  /* the rebuild's stable sort leaves grains already in its order alone: any
+   * move means these are not the grains of that rebuild */
+  const int moved = !rc && memcmp(ids, s->id, nl * sizeof(int64_t)) != 0;
+  if (!rc && !moved) {
+    double *back[3] = {s->x, s->y, s->z}; /* the rebuild may have moved the arrays (room for ghosts) */
+    for (int k = 0; k < 3; k++) memcpy(back[k], keep + k * nl, bytes);
+    dem_ghosts_refresh(d, s);
+    d->n_rebuild = n_rebuild;
+  }
+  free(keep);
+  free(ids);
+  if (rc) return core_fail(err, CORE_ERR_INPUT, "checkpoint: the grains' list cannot be rebuilt (grain %lld: %s)",
+                           (long long)fault.id, fault.cause);
+  if (moved) return core_fail(err, CORE_ERR_INPUT, "checkpoint: the grains are not in the order of their last list");
+  return CORE_OK;
+}
+
+double dem_wall_time_ref(const struct dem *d) { return ((const struct dem_work *)d->work)->wall_time_ref; }

@@ -2,6 +2,7 @@
  * progress display. No physics here. */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#include <signal.h>
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -22,21 +23,51 @@ struct cli_args {
   const char *sets[MAX_SETS];
   int n_sets;
   int threads;          /* 0: OpenMP default */
+  const char *restart;  /* --restart FILE: continue from this checkpoint */
+  const char *resume;   /* --resume DIR: continue from its newest checkpoint */
+  int force;            /* --force: resume even if the physics changed */
 };
+
+/* The one piece of global state: a signal handler can reach nothing else.
+ * Holds the number of the SIGINT / SIGTERM received (0: none). */
+static volatile sig_atomic_t stop_signal = 0;
+
+static void on_stop_signal(int sig) {
+  if (stop_signal) _exit(128 + sig); /* a second one: stop now (every file is written atomically) */
+  stop_signal = sig;
+}
+
+static void catch_stop_signals(void) {
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
+}
 
 static void print_help(FILE *f) {
   fprintf(f,
           "demsph %s — DEM–SPH solid–liquid flows with signed-distance walls\n\n"
           "usage:\n"
           "  demsph run CASE.yaml [-o OUTDIR] [--set key.path=value]... [--threads N]\n"
+          "             [--resume OUTDIR | --restart FILE.ckpt] [--force]\n"
           "  demsph check CASE.yaml [--set key.path=value]...\n"
+          "  demsph inspect FILE.ckpt\n"
           "  demsph --version | --help\n\n"
           "run    simulates the case; writes OUTDIR (default results/<case name>): used_case.yaml,\n"
           "       walls.vtp, fluid.pvd + fluid_NNNNNN.vtp (liquid), solid.pvd + solid_NNNNNN.vtp (grains),\n"
           "       diagnostics.csv, probes.csv, avg_NAME*.csv (averaging probes), run.log\n"
+          "       checkpoint_STEP.ckpt (case key checkpoint:, at the end, and on SIGINT / SIGTERM),\n"
+          "       manifest.csv (checksums of every file written)\n"
+          "--resume OUTDIR continues the run from the newest checkpoint in OUTDIR (--restart FILE: from\n"
+          "       that one), appending to its outputs; only time.end, time.max_steps, output.* and\n"
+          "       checkpoint.* may differ from the case it was started with, unless --force\n"
+          "inspect verifies a checkpoint and lists what it holds (step, time, case hash, blocks)\n"
           "check  validates the case and prints what the run will be (particles or grains, h, c0,\n"
           "       contact time, dt and the limit that sets it, memory)\n\n"
-          "exit status: 0 ok, 1 usage, 2 bad case file, 3 run went unstable, 4 i/o error, 5 memory\n"
+          "exit status: 0 ok, 1 usage, 2 bad case file or checkpoint, 3 run went unstable, 4 i/o error,\n"
+          "       5 memory, 130 / 143 stopped by SIGINT / SIGTERM (after writing a checkpoint)\n"
           "case file reference: docs/case-format.md\n",
           DEMSPH_VERSION);
 }
@@ -62,6 +93,12 @@ static int parse_args(int argc, char **argv, struct cli_args *a) {
       if (!end || *end || t < 1 || t > 4096)
         return fprintf(stderr, "demsph: --threads: expected a positive integer, got '%s'\n", argv[i]), -1;
       a->threads = (int)t;
+    } else if (!strcmp(arg, "--restart") || !strcmp(arg, "--resume")) {
+      if (++i >= argc) return fprintf(stderr, "demsph: %s needs a %s\n", arg, arg[4] == 's' ? "file" : "directory"), -1;
+      if (!strcmp(arg, "--restart")) a->restart = argv[i];
+      else a->resume = argv[i];
+    } else if (!strcmp(arg, "--force")) {
+      a->force = 1;
     } else if (arg[0] == '-' && arg[1]) {
       return fprintf(stderr, "demsph: unknown option '%s' (see demsph --help)\n", arg), -1;
     } else if (!a->command) {
@@ -73,9 +110,15 @@ static int parse_args(int argc, char **argv, struct cli_args *a) {
     }
   }
   if (!a->command) return fprintf(stderr, "demsph: no command (see demsph --help)\n"), -1;
-  if (strcmp(a->command, "run") && strcmp(a->command, "check"))
+  if (strcmp(a->command, "run") && strcmp(a->command, "check") && strcmp(a->command, "inspect"))
     return fprintf(stderr, "demsph: unknown command '%s' (see demsph --help)\n", a->command), -1;
-  if (!a->case_path) return fprintf(stderr, "demsph: %s needs a case file\n", a->command), -1;
+  if (!a->case_path)
+    return fprintf(stderr, "demsph: %s needs a %s\n", a->command, strcmp(a->command, "inspect") ? "case file" : "checkpoint file"), -1;
+  if (a->restart && a->resume) return fprintf(stderr, "demsph: --restart and --resume exclude each other\n"), -1;
+  if ((a->restart || a->resume || a->force) && strcmp(a->command, "run"))
+    return fprintf(stderr, "demsph: --restart, --resume and --force go with `run`\n"), -1;
+  if (a->force && !a->restart && !a->resume)
+    return fprintf(stderr, "demsph: --force only means something with --resume or --restart\n"), -1;
   return 0;
 }
 
@@ -232,46 +275,100 @@ static int write_used_case(const struct config_case *c, const char *outdir, stru
   return rc;
 }
 
-static int cmd_run(const struct cli_args *a, struct config_case *c, struct sim *s) {
-  char outdir[4096];
-  if (a->outdir)
-    snprintf(outdir, sizeof outdir, "%s", a->outdir);
-  else
-    snprintf(outdir, sizeof outdir, "results/%s", c->name);
-  struct core_err err;
-  int rc = io_mkdir_p(outdir, &err);
-  if (!rc) rc = write_used_case(c, outdir, &err);
-  if (rc) {
-    fprintf(stderr, "demsph: %s\n", err.msg);
-    return rc;
-  }
-  if (c->time.settle > 0.0 || (s->coupled && c->time.settle_liquid > 0.0)) {
-    if (c->time.settle > 0.0) fprintf(stderr, "demsph: settling (at most %g s) before t = 0...\n", c->time.settle);
-    if (s->coupled && c->time.settle_liquid > 0.0)
-      fprintf(stderr, "demsph: the liquid settles %g s around the grains before t = 0...\n", c->time.settle_liquid);
-    if ((rc = sim_settle(s, &err))) {
-      fprintf(stderr, "demsph: %s\n", err.msg);
-      return rc;
-    }
-  }
-  struct progress pr = {isatty(STDERR_FILENO), core_time(), c->output.log_interval, core_time()};
-  struct sim_observer obs = {on_step, &pr, stderr};
-  struct sim_failure fail;
-  rc = sim_run(s, outdir, &obs, &fail, &err);
-  if (pr.tty) fputc('\n', stderr);
+/* The settling stages of a fresh run (a resumed one continues a settled state). */
+static int settle(const struct config_case *c, struct sim *s, struct core_err *err) {
+  if (!(c->time.settle > 0.0) && !(s->coupled && c->time.settle_liquid > 0.0)) return CORE_OK;
+  if (c->time.settle > 0.0) fprintf(stderr, "demsph: settling (at most %g s) before t = 0...\n", c->time.settle);
+  if (s->coupled && c->time.settle_liquid > 0.0)
+    fprintf(stderr, "demsph: the liquid settles %g s around the grains before t = 0...\n", c->time.settle_liquid);
+  return sim_settle(s, err);
+}
+
+static void report_end(int rc, const struct sim *s, const struct sim_failure *fail, const char *outdir,
+                       const struct core_err *err) {
   if (rc == CORE_ERR_UNSTABLE) {
     fprintf(stderr,
             "demsph: run went unstable at step %lld, t = %.9g s, particle id %lld: %s\n"
             "demsph: the last state is in %s (%s)\n",
-            (long long)fail.step, fail.time, (long long)fail.id, fail.cause, outdir,
+            (long long)fail->step, fail->time, (long long)fail->id, fail->cause, outdir,
             s->has_fluid ? "try a smaller fluid.dx, time.cfl or a larger fluid.sound_speed"
                          : "try a smaller grains.dt_factor or stiffer grains");
+  } else if (rc == CORE_STOPPED) {
+    fprintf(stderr, "demsph: stopped at step %lld, t = %.9g s by signal %d; checkpoint written, continue with\n"
+            "demsph:   demsph run %s -o %s --resume %s\n",
+            (long long)s->step, s->t, (int)stop_signal, s->cfg->path, outdir, outdir);
   } else if (rc) {
-    fprintf(stderr, "demsph: %s\n", err.msg);
+    fprintf(stderr, "demsph: %s\n", err->msg);
   } else {
     fprintf(stderr, "demsph: results in %s (open %s and walls.vtp in ParaView)\n", outdir,
             s->has_fluid ? "fluid.pvd" : "solid.pvd");
   }
+}
+
+static int cmd_run(const struct cli_args *a, struct config_case *c, struct sim *s, struct io_ckpt_reader *resume) {
+  char outdir[4096];
+  if (a->outdir)
+    snprintf(outdir, sizeof outdir, "%s", a->outdir);
+  else if (a->resume)
+    snprintf(outdir, sizeof outdir, "%s", a->resume);
+  else
+    snprintf(outdir, sizeof outdir, "results/%s", c->name);
+  struct core_err err;
+  int rc = resume ? sim_ckpt_get(s, resume, &err) : CORE_OK;
+  if (!rc) rc = io_mkdir_p(outdir, &err);
+  if (!rc) rc = write_used_case(c, outdir, &err);
+  if (!rc && !resume) rc = settle(c, s, &err);
+  if (rc) {
+    fprintf(stderr, "demsph: %s\n", err.msg);
+    return rc;
+  }
+  if (resume)
+    fprintf(stderr, "demsph: resuming from %s at step %lld, t = %.9g s\n", resume->path, (long long)s->step, s->t);
+  struct progress pr = {isatty(STDERR_FILENO), core_time(), c->output.log_interval, core_time()};
+  struct sim_observer obs = {on_step, &pr, stderr, &stop_signal, resume};
+  struct sim_failure fail;
+  catch_stop_signals();
+  rc = sim_run(s, outdir, &obs, &fail, &err);
+  if (pr.tty) fputc('\n', stderr);
+  report_end(rc, s, &fail, outdir, &err);
+  return rc == CORE_STOPPED ? 128 + (int)stop_signal : rc;
+}
+
+/* demsph inspect: the header and the blocks of a checkpoint, once verified. */
+static int cmd_inspect(const char *path) {
+  struct io_ckpt_reader r;
+  struct core_err err;
+  if (io_ckpt_open(&r, path, &err)) {
+    fprintf(stderr, "demsph: %s\n", err.msg);
+    return CORE_ERR_INPUT;
+  }
+  printf("checkpoint    %s: intact (format %u)\n", path, (unsigned)r.format);
+  printf("written by    demsph %s\n", r.info.code_version);
+  printf("state         step %lld, t = %.9g s\n", (long long)r.info.step, r.info.time);
+  printf("case hash     %016llx (physics %016llx)\n", (unsigned long long)r.info.case_hash,
+         (unsigned long long)r.info.physics_hash);
+  for (int i = 0; i < r.n_entry; i++)
+    printf("block         %-22s %12llu bytes  xxh64 %016llx\n", r.entry[i].name, (unsigned long long)r.entry[i].len,
+           (unsigned long long)r.entry[i].sum);
+  io_ckpt_close(&r);
+  return CORE_OK;
+}
+
+/* Opens and verifies the checkpoint a run continues (--restart, --resume)
+ * and checks that the case may continue it; before any set-up, so that a
+ * bad checkpoint costs nothing. */
+static int open_resume(const struct cli_args *a, const struct config_case *c, struct io_ckpt_reader *r) {
+  char path[4200];
+  struct core_err err;
+  int rc = CORE_OK;
+  if (a->restart) snprintf(path, sizeof path, "%s", a->restart);
+  else rc = sim_newest_checkpoint(a->resume, path, sizeof path, stderr, &err);
+  if (!rc) rc = io_ckpt_open(r, path, &err);
+  if (!rc) {
+    rc = sim_resume_check(c, r, a->force, stderr, &err);
+    if (rc) io_ckpt_close(r);
+  }
+  if (rc) fprintf(stderr, "demsph: %s\n", err.msg);
   return rc;
 }
 
@@ -287,6 +384,7 @@ int main(int argc, char **argv) {
   }
   struct cli_args a;
   if (parse_args(argc, argv, &a) != 0) return CORE_ERR_USAGE;
+  if (!strcmp(a.command, "inspect")) return cmd_inspect(a.case_path);
   if (a.threads > 0) omp_set_num_threads(a.threads);
 
   struct config_case c;
@@ -296,6 +394,12 @@ int main(int argc, char **argv) {
     fprintf(stderr, "%s\n", err.msg);
     return rc;
   }
+  struct io_ckpt_reader resume;
+  const int resuming = a.restart || a.resume;
+  if (resuming && (rc = open_resume(&a, &c, &resume))) {
+    config_free(&c);
+    return rc;
+  }
   struct sim s;
   rc = sim_setup(&s, &c, &err);
   if (rc) {
@@ -303,8 +407,9 @@ int main(int argc, char **argv) {
   } else if (!strcmp(a.command, "check")) {
     print_check(&s);
   } else {
-    rc = cmd_run(&a, &c, &s);
+    rc = cmd_run(&a, &c, &s, resuming ? &resume : NULL);
   }
+  if (resuming) io_ckpt_close(&resume);
   sim_free(&s);
   config_free(&c);
   return rc;

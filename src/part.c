@@ -128,6 +128,12 @@ static void solid_f64_slots(struct part_solid *s, double **slot[PART_SOLID_N_F64
   memcpy(slot, list, sizeof list);
 }
 
+void part_solid_f64_arrays(struct part_solid *s, double **a) {
+  double **slot[PART_SOLID_N_F64];
+  solid_f64_slots(s, slot);
+  for (int k = 0; k < PART_SOLID_N_F64; k++) a[k] = *slot[k];
+}
+
 static void *grow(void *p, size_t old_n, size_t new_n, size_t size) {
   char *q = core_realloc(p, new_n * size);
   if (new_n > old_n) memset(q + old_n * size, 0, (new_n - old_n) * size);

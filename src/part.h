@@ -109,6 +109,8 @@ void part_solid_init(struct part_solid *s);
 void part_solid_reserve(struct part_solid *s, size_t cap);
 void part_solid_free(struct part_solid *s);
 void part_solid_fit(struct part_solid *s);
+/* Pointers to every per-grain double array in a fixed order (PART_SOLID_N_F64 of them; the slots apart). */
+void part_solid_f64_arrays(struct part_solid *s, double **arrays);
 /* Appends one grain at rest with empty contact slots; returns its index. */
 size_t part_solid_add(struct part_solid *s, const double x[3], double diam, double density, int32_t mat);
 /* Reorders grains [0, n) so that new index i holds old index perm[i] (every

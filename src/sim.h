@@ -3,6 +3,7 @@
 #ifndef DEMSPH_SIM_H
 #define DEMSPH_SIM_H
 
+#include <signal.h>
 #include <stdint.h>
 
 #include "config.h"
@@ -10,6 +11,7 @@
 #include "couple.h"
 #include "dem.h"
 #include "geom.h"
+#include "io_ckpt.h"
 #include "nbr.h"
 #include "part.h"
 #include "sph.h"
@@ -133,16 +135,39 @@ size_t sim_bytes(const struct sim *s);
 /* Time-step limits for the current extremes; returns the smallest. */
 double sim_dt_from_limits(struct sim *s);
 
+/* --- checkpoints (sim_ckpt.c) --- */
+/* The state's blocks into an open checkpoint (between steps). */
+void sim_ckpt_put(const struct sim *s, struct io_ckpt_writer *w);
+/* The state of a checkpoint into s, set up from the same case by sim_setup
+ * (not settled: the checkpoint holds the settled state). CORE_ERR_INPUT with
+ * a message if it does not fit the case. */
+int sim_ckpt_get(struct sim *s, struct io_ckpt_reader *r, struct core_err *err);
+
 /* --- running a case to its end with outputs (sim_run.c) --- */
 struct sim_observer {
   /* called after every step; may be NULL */
   void (*on_step)(void *ctx, const struct sim *s, double steps_per_s);
   void *ctx;
   FILE *log; /* run log lines go here (and to run.log) */
+  /* set (to the signal number) by a SIGINT / SIGTERM handler: the run
+   * finishes its step, writes a checkpoint and returns CORE_STOPPED; may be NULL */
+  const volatile sig_atomic_t *stop;
+  /* a verified checkpoint to continue from (sim_ckpt_get already restored
+   * the state from it; the run loop takes its outputs' state); NULL: a fresh run */
+  struct io_ckpt_reader *resume;
 };
 /* Runs to cfg->time.end writing into outdir (which must exist): walls.vtp,
  * fluid_NNNNNN.vtp + fluid.pvd, diagnostics.csv, probes.csv, avg_NAME*.csv, run.log. */
 int sim_run(struct sim *s, const char *outdir, const struct sim_observer *obs, struct sim_failure *fail,
             struct core_err *err);
+/* The newest intact checkpoint_*.ckpt of dir into path (damaged ones are
+ * named on `warn` and skipped). CORE_ERR_INPUT if there is none. */
+int sim_newest_checkpoint(const char *dir, char *path, size_t len, FILE *warn, struct core_err *err);
+/* Whether the case may continue checkpoint r: the same physics (only
+ * time.end, time.max_steps, output.* and checkpoint.* may change) and the
+ * same code version, else CORE_ERR_INPUT listing what changed — unless
+ * `force`, which lists it on `report` and goes on. */
+int sim_resume_check(const struct config_case *cfg, struct io_ckpt_reader *r, int force, FILE *report,
+                     struct core_err *err);
 
 #endif

@@ -2,6 +2,7 @@
  * diag_avg parameters here, so that diag never sees the config. */
 #include "sim_avg.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -146,4 +147,62 @@ int sim_avg_write(struct sim_avg *sa, const struct sim *s, const char *dir, cons
     p->done = 1;
   }
   return rc;
+}
+
+/* The sums of one probe in a fixed order (12 arrays of n_bins). */
+static void avg_sums(struct diag_avg *a, double *sums[12]) {
+  double *list[12] = {a->solid_vol,     a->solid_mass,    a->solid_mom[0],  a->solid_mom[1],
+                      a->solid_mom[2],  a->grains,        a->liquid_vol,    a->wet_vol,
+                      a->liquid_mass,   a->liquid_mom[0], a->liquid_mom[1], a->liquid_mom[2]};
+  memcpy(sums, list, sizeof list);
+}
+
+/* What a probe carries between samples besides its sums. */
+struct avg_ckpt_head {
+  int64_t n_bins, n_samples, next_k, done;
+  double t_first, t_last;
+};
+
+void sim_avg_ckpt_put(const struct sim_avg *sa, struct io_ckpt_writer *w) {
+  for (int k = 0; k < sa->n; k++) {
+    struct diag_avg *a = (struct diag_avg *)&sa->probe[k].avg; /* the sums table is not const; read only */
+    const struct avg_ckpt_head h = {(int64_t)a->n_bins, a->n_samples, a->next_k, sa->probe[k].done, a->t_first,
+                                    a->t_last};
+    double *sums[12];
+    avg_sums(a, sums);
+    char name[IO_CKPT_NAME_LEN];
+    snprintf(name, sizeof name, "avg.%d", k);
+    io_ckpt_begin(w, name, sizeof h + 12 * a->n_bins * sizeof(double));
+    io_ckpt_put(w, &h, sizeof h);
+    for (int q = 0; q < 12; q++) io_ckpt_put(w, sums[q], a->n_bins * sizeof(double));
+    io_ckpt_end(w);
+  }
+}
+
+int sim_avg_ckpt_get(struct sim_avg *sa, struct io_ckpt_reader *r, struct core_err *err) {
+  for (int k = 0; k < sa->n; k++) {
+    struct diag_avg *a = &sa->probe[k].avg;
+    char name[IO_CKPT_NAME_LEN];
+    snprintf(name, sizeof name, "avg.%d", k);
+    const size_t len = sizeof(struct avg_ckpt_head) + 12 * a->n_bins * sizeof(double);
+    char *buf = core_alloc(len);
+    int rc = io_ckpt_read(r, name, buf, len, err);
+    if (!rc) {
+      struct avg_ckpt_head h;
+      memcpy(&h, buf, sizeof h);
+      a->n_samples = h.n_samples, a->next_k = h.next_k, a->t_first = h.t_first, a->t_last = h.t_last;
+      sa->probe[k].done = (int)h.done;
+      double *sums[12];
+      avg_sums(a, sums);
+      for (int q = 0; q < 12; q++)
+        memcpy(sums[q], buf + sizeof h + (size_t)q * a->n_bins * sizeof(double), a->n_bins * sizeof(double));
+    }
+    free(buf);
+    if (rc) return rc;
+  }
+  char extra[IO_CKPT_NAME_LEN];
+  snprintf(extra, sizeof extra, "avg.%d", sa->n);
+  if (io_ckpt_len(r, extra) >= 0)
+    return core_fail(err, CORE_ERR_INPUT, "%s: the checkpoint has averaging probes this case does not", r->path);
+  return CORE_OK;
 }

@@ -36,4 +36,9 @@ void sim_avg_sample(struct sim_avg *sa, const struct sim *s);
 int sim_avg_write(struct sim_avg *sa, const struct sim *s, const char *dir, const char *comment, int stopping,
                   sim_avg_log_fn log, void *log_ctx, struct core_err *err);
 
+/* The probes' sums and schedules into a checkpoint, and back (the same case:
+ * the same probes and bins, else CORE_ERR_INPUT). */
+void sim_avg_ckpt_put(const struct sim_avg *sa, struct io_ckpt_writer *w);
+int sim_avg_ckpt_get(struct sim_avg *sa, struct io_ckpt_reader *r, struct core_err *err);
+
 #endif

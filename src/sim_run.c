@@ -1,10 +1,13 @@
 /* sim_run: the run loop — steps to the end time, writes outputs on schedule,
  * and stops with the last state written when the run goes unstable. */
 #define _POSIX_C_SOURCE 200809L
+#include <dirent.h>
 #include <omp.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <xxhash.h>
 
 #include "diag.h"
 #include "io.h"
@@ -26,6 +29,12 @@ struct run_out {
   uint64_t clamps_at_last_row;
   char comment[256];
   double *liquid_wall;  /* 6 per wall: the liquid's force and torque on it (at each output) */
+  double next_out;      /* simulated time of the next output [s] */
+  double interval;      /* output.interval that next_out follows [s] */
+  char *case_text;      /* the resolved case, and without its run-control keys (checkpoints) */
+  char *physics_text;
+  uint64_t physics_hash;
+  double ckpt_wall;     /* wall-clock time of the last checkpoint (or of the start) [s] */
 };
 
 static void run_log(struct run_out *o, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -216,9 +225,9 @@ static int write_output(const struct sim *s, struct run_out *o, struct core_err 
   return rc;
 }
 
-static void probes_header(const struct config_case *cfg, struct io_csv *csv, const char *path) {
+static void probes_header(const struct config_case *cfg, struct io_csv *csv, const char *path, const char *comment) {
   char header[8192];
-  size_t len = (size_t)snprintf(header, sizeof header, "time");
+  size_t len = (size_t)snprintf(header, sizeof header, "# %s\ntime", comment);
   for (int k = 0; k < cfg->n_probes && len < sizeof header - 256; k++) {
     if (cfg->probes[k].kind != PROBE_POINT) continue;
     const char *nm = cfg->probes[k].name;
@@ -230,7 +239,7 @@ static void probes_header(const struct config_case *cfg, struct io_csv *csv, con
   io_csv_init(csv, path, header);
 }
 
-static int open_outputs(const struct sim *s, struct run_out *o, const char *outdir, FILE *echo,
+static int open_outputs(const struct sim *s, struct run_out *o, const char *outdir, FILE *echo, int resumed,
                         struct core_err *err) {
   const struct config_case *cfg = s->cfg;
   char path[4200];
@@ -240,7 +249,7 @@ static int open_outputs(const struct sim *s, struct run_out *o, const char *outd
   snprintf(o->comment, sizeof o->comment, "demsph %s (%s) case %s hash %016llx", DEMSPH_VERSION, DEMSPH_GIT_HASH,
            cfg->name, (unsigned long long)cfg->hash);
   path_join(path, sizeof path, outdir, "run.log");
-  o->log_file = fopen(path, "w");
+  o->log_file = fopen(path, resumed ? "a" : "w"); /* a resumed run goes on with its log */
   if (!o->log_file) return core_fail(err, CORE_ERR_IO, "%s: cannot write", path);
   path_join(path, sizeof path, outdir, "fluid.pvd");
   io_pvd_init(&o->pvd, path);
@@ -248,7 +257,7 @@ static int open_outputs(const struct sim *s, struct run_out *o, const char *outd
   io_pvd_init(&o->solid_pvd, path);
   path_join(path, sizeof path, outdir, "diagnostics.csv");
   char header[8192];
-  size_t len = (size_t)snprintf(header, sizeof header, "%s",
+  size_t len = (size_t)snprintf(header, sizeof header, "# %s\n%s", o->comment,
                                 "step,time,dt,n_fluid,ke_fluid,mom_x,mom_y,mom_z,max_speed,front_fluid,wall_clamps,"
                                 "lost,rho_min,rho_max,p_max,dt_limit,n_solid,ke_solid,max_speed_solid,front_solid,"
                                 "height_solid,contacts_solid,max_overlap_solid");
@@ -267,7 +276,12 @@ static int open_outputs(const struct sim *s, struct run_out *o, const char *outd
   o->liquid_wall = core_calloc(6 * (size_t)(cfg->walls.n_obj > 0 ? cfg->walls.n_obj : 1), sizeof(double));
   io_csv_init(&o->diag, path, header);
   path_join(path, sizeof path, outdir, "probes.csv");
-  probes_header(cfg, &o->probes, path);
+  probes_header(cfg, &o->probes, path, o->comment);
+  o->interval = cfg->output.interval;
+  o->case_text = config_dump(cfg);
+  o->physics_text = config_dump_physics(cfg);
+  o->physics_hash = XXH64(o->physics_text, strlen(o->physics_text), 0);
+  o->ckpt_wall = core_time();
   return sim_avg_setup(&o->avg, cfg, err);
 }
 
@@ -278,6 +292,8 @@ static void close_outputs(struct run_out *o) {
   io_csv_free(&o->diag);
   io_csv_free(&o->probes);
   free(o->liquid_wall);
+  free(o->case_text);
+  free(o->physics_text);
   sim_avg_free(&o->avg);
 }
 
@@ -339,37 +355,330 @@ static void log_header(const struct sim *s, struct run_out *o) {
   run_log(o, "memory %.1f MB", (double)sim_bytes(s) / 1e6);
 }
 
+/* ------------------------------------------------------------------------ */
+/* checkpoints                                                               */
+
+#define CKPT_PVD_ENTRY (8 + 256)
+
+/* What the run loop carries between steps besides the state. */
+struct ckpt_run {
+  int64_t frame, clamps_at_last_row, n_pvd_fluid, n_pvd_solid;
+  double next_out, interval;
+};
+
+static void put_pvd(struct io_ckpt_writer *w, const char *name, const struct io_pvd *p) {
+  io_ckpt_begin(w, name, p->n * CKPT_PVD_ENTRY);
+  for (size_t i = 0; i < p->n; i++) {
+    io_ckpt_put(w, &p->time[i], 8);
+    io_ckpt_put(w, p->file[i], 256);
+  }
+  io_ckpt_end(w);
+}
+
+static int get_pvd(struct io_ckpt_reader *r, const char *name, struct io_pvd *p, struct core_err *err) {
+  void *buf;
+  size_t len;
+  int rc = io_ckpt_read_alloc(r, name, &buf, &len, err);
+  if (rc) return rc;
+  if (len % CKPT_PVD_ENTRY) {
+    free(buf);
+    return core_fail(err, CORE_ERR_INPUT, "%s: block '%s' is not a list of frames", r->path, name);
+  }
+  const size_t n = len / CKPT_PVD_ENTRY;
+  double *time = core_alloc(n * sizeof(double) + 1);
+  char(*file)[256] = core_alloc(n * 256 + 1);
+  for (size_t i = 0; i < n; i++) {
+    memcpy(&time[i], (char *)buf + i * CKPT_PVD_ENTRY, 8);
+    memcpy(file[i], (char *)buf + i * CKPT_PVD_ENTRY + 8, 256);
+  }
+  rc = io_pvd_set(p, n, time, (const char(*)[256])file, err);
+  free(time);
+  free(file);
+  free(buf);
+  return rc;
+}
+
+static void put_run(const struct run_out *o, struct io_ckpt_writer *w) {
+  const struct ckpt_run c = {o->frame, (int64_t)o->clamps_at_last_row, (int64_t)o->pvd.n, (int64_t)o->solid_pvd.n,
+                             o->next_out, o->interval};
+  io_ckpt_block(w, "run", &c, sizeof c);
+  put_pvd(w, "pvd.fluid", &o->pvd);
+  put_pvd(w, "pvd.solid", &o->solid_pvd);
+  io_ckpt_block(w, "csv.diagnostics", o->diag.text, o->diag.len);
+  io_ckpt_block(w, "csv.probes", o->probes.text, o->probes.len);
+  sim_avg_ckpt_put(&o->avg, w);
+}
+
+static int get_csv(struct io_ckpt_reader *r, const char *name, struct io_csv *c, struct core_err *err) {
+  void *buf;
+  size_t len;
+  int rc = io_ckpt_read_alloc(r, name, &buf, &len, err);
+  if (!rc) io_csv_set_text(c, buf, len);
+  free(buf);
+  return rc ? rc : io_csv_flush(c, err);
+}
+
+/* The run loop's state of a checkpoint: frames, tables, averages, the output
+ * schedule (kept if output.interval is unchanged, else the next multiple of
+ * the new one). */
+static int get_run(struct run_out *o, struct io_ckpt_reader *r, double t, struct core_err *err) {
+  struct ckpt_run c;
+  int rc = io_ckpt_read(r, "run", &c, sizeof c, err);
+  if (rc) return rc;
+  o->frame = (int)c.frame;
+  o->clamps_at_last_row = (uint64_t)c.clamps_at_last_row;
+  if (c.interval == o->interval) {
+    o->next_out = c.next_out;
+  } else {
+    o->next_out = o->interval;
+    while (o->next_out <= t * (1.0 + 1e-12)) o->next_out += o->interval;
+  }
+  if (!rc) rc = get_pvd(r, "pvd.fluid", &o->pvd, err);
+  if (!rc) rc = get_pvd(r, "pvd.solid", &o->solid_pvd, err);
+  if (!rc) rc = get_csv(r, "csv.diagnostics", &o->diag, err);
+  if (!rc) rc = get_csv(r, "csv.probes", &o->probes, err);
+  if (!rc) rc = sim_avg_ckpt_get(&o->avg, r, err);
+  return rc;
+}
+
+static int parse_ckpt_name(const char *name, long long *step) {
+  char tail[8];
+  int used = 0;
+  if (sscanf(name, "checkpoint_%lld%n", step, &used) != 1) return 0;
+  snprintf(tail, sizeof tail, "%s", name + used);
+  return !strcmp(tail, ".ckpt") && *step >= 0;
+}
+
+/* Steps of the checkpoints in dir, newest first; returns how many (malloc'ed). */
+static int list_checkpoints(const char *dir, long long **steps) {
+  DIR *d = opendir(dir);
+  int n = 0, cap = 0;
+  *steps = NULL;
+  if (!d) return 0;
+  struct dirent *e;
+  while ((e = readdir(d))) {
+    long long st;
+    if (!parse_ckpt_name(e->d_name, &st)) continue;
+    if (n == cap) *steps = core_realloc(*steps, (size_t)(cap = cap ? 2 * cap : 16) * sizeof **steps);
+    (*steps)[n++] = st;
+  }
+  closedir(d);
+  for (int i = 1; i < n; i++) /* newest first (few files: insertion sort) */
+    for (int j = i; j > 0 && (*steps)[j] > (*steps)[j - 1]; j--) {
+      long long t = (*steps)[j];
+      (*steps)[j] = (*steps)[j - 1];
+      (*steps)[j - 1] = t;
+    }
+  return n;
+}
+
+static void ckpt_path(char *out, size_t len, const char *dir, long long step) {
+  snprintf(out, len, "%s/checkpoint_%09lld.ckpt", dir, step);
+}
+
+/* Keeps the newest `keep` checkpoints of dir. */
+static void prune_checkpoints(const char *dir, int keep) {
+  long long *steps;
+  const int n = list_checkpoints(dir, &steps);
+  for (int i = keep; i < n; i++) {
+    char path[4200];
+    ckpt_path(path, sizeof path, dir, steps[i]);
+    (void)remove(path);
+  }
+  free(steps);
+}
+
+int sim_newest_checkpoint(const char *dir, char *path, size_t len, FILE *warn, struct core_err *err) {
+  long long *steps;
+  const int n = list_checkpoints(dir, &steps);
+  int rc = core_fail(err, CORE_ERR_INPUT, "%s: no checkpoint_*.ckpt to resume from", dir);
+  for (int i = 0; i < n; i++) {
+    ckpt_path(path, len, dir, steps[i]);
+    struct io_ckpt_reader r;
+    struct core_err e;
+    if (io_ckpt_open(&r, path, &e) == CORE_OK) {
+      io_ckpt_close(&r);
+      rc = CORE_OK;
+      break;
+    }
+    if (warn) fprintf(warn, "demsph: skipping %s\n", e.msg);
+    rc = core_fail(err, CORE_ERR_INPUT, "%s: no intact checkpoint to resume from (the newest: %s)", dir, e.msg);
+  }
+  free(steps);
+  return rc;
+}
+
+int sim_resume_check(const struct config_case *cfg, struct io_ckpt_reader *r, int force, FILE *report,
+                     struct core_err *err) {
+  char *now = config_dump_physics(cfg);
+  const uint64_t hash = XXH64(now, strlen(now), 0);
+  int rc = CORE_OK;
+  if (hash != r->info.physics_hash) {
+    void *was;
+    size_t len;
+    rc = io_ckpt_read_alloc(r, "physics", &was, &len, err);
+    if (!rc) {
+      char *diff;
+      const int n = config_dump_diff(was, now, 40, &diff);
+      if (force) {
+        if (report) fprintf(report, "demsph: --force: resuming %s with %d changed key(s):\n%s", r->path, n, diff);
+      } else {
+        rc = core_fail(err, CORE_ERR_INPUT,
+                       "%s: the case differs from the one this checkpoint continues in %d key(s) other than "
+                       "time.end, time.max_steps, output.* and checkpoint.*:\n%sdemsph: pass --force to resume anyway",
+                       r->path, n, diff);
+      }
+      free(diff);
+    }
+    free(was);
+  }
+  if (!rc && strcmp(r->info.code_version, DEMSPH_VERSION)) {
+    if (force) {
+      if (report) fprintf(report, "demsph: --force: %s was written by demsph %s, this is %s\n", r->path,
+                          r->info.code_version, DEMSPH_VERSION);
+    } else {
+      rc = core_fail(err, CORE_ERR_INPUT,
+                     "%s: written by demsph %s, this is %s: the continuation would not be exact (pass --force "
+                     "to resume anyway)", r->path, r->info.code_version, DEMSPH_VERSION);
+    }
+  }
+  free(now);
+  return rc;
+}
+
+/* Writes PREFIX_STEP.ckpt (checkpoint_ or crash_) with the state and the
+ * run loop's, then keeps the newest checkpoints. */
+static int write_checkpoint(const struct sim *s, struct run_out *o, const char *prefix, struct core_err *err) {
+  const struct config_case *cfg = s->cfg;
+  char path[4200];
+  if (!strcmp(prefix, "checkpoint")) ckpt_path(path, sizeof path, o->dir, (long long)s->step);
+  else snprintf(path, sizeof path, "%s/%s_%09lld.ckpt", o->dir, prefix, (long long)s->step);
+  struct io_ckpt_info info;
+  memset(&info, 0, sizeof info);
+  snprintf(info.code_version, sizeof info.code_version, "%s", DEMSPH_VERSION);
+  info.case_hash = cfg->hash;
+  info.physics_hash = o->physics_hash;
+  info.step = s->step;
+  info.time = s->t;
+  const double t0 = core_time();
+  struct io_ckpt_writer w;
+  int rc = io_ckpt_create(&w, path, &info, err);
+  if (rc) return rc;
+  io_ckpt_block(&w, "case", o->case_text, strlen(o->case_text));
+  io_ckpt_block(&w, "physics", o->physics_text, strlen(o->physics_text));
+  sim_ckpt_put(s, &w);
+  put_run(o, &w);
+  rc = io_ckpt_commit(&w, err);
+  if (rc) return rc;
+  if (!strcmp(prefix, "checkpoint")) prune_checkpoints(o->dir, cfg->checkpoint.keep);
+  struct stat st;
+  run_log(o, "%s %s at step %lld, t = %.9g s (%.1f MB in %.2f s)", prefix, strrchr(path, '/') + 1,
+          (long long)s->step, s->t, stat(path, &st) == 0 ? (double)st.st_size / 1e6 : 0.0, core_time() - t0);
+  o->ckpt_wall = core_time();
+  return CORE_OK;
+}
+
+static int ckpt_due(const struct sim *s, const struct run_out *o) {
+  const struct config_checkpoint *c = &s->cfg->checkpoint;
+  if (c->every_steps > 0 && s->step % c->every_steps == 0) return 1;
+  return c->every_seconds > 0.0 && core_time() - o->ckpt_wall >= c->every_seconds;
+}
+
+/* ------------------------------------------------------------------------ */
+/* manifest                                                                  */
+
+static int cmp_names(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
+
+static int prefixed(const char *name, const char *prefix) { return !strncmp(name, prefix, strlen(prefix)); }
+
+/* manifest.csv: the checksum of every file the run wrote (the frames of its
+ * .pvd files, not older ones that a previous run left in the directory). */
+static int write_manifest(const struct run_out *o, struct core_err *err) {
+  static const char *const fixed[] = {"used_case.yaml", "walls.vtp", "run.log", "diagnostics.csv", "probes.csv",
+                                      "fluid.pvd", "solid.pvd"};
+  const int n_fixed = (int)(sizeof fixed / sizeof fixed[0]);
+  int n = 0, cap = n_fixed + (int)(o->pvd.n + o->solid_pvd.n) + 64;
+  const char **names = core_alloc((size_t)cap * sizeof *names);
+  char **owned = core_alloc((size_t)cap * sizeof *owned);
+  int n_owned = 0;
+  for (int i = 0; i < n_fixed; i++) names[n++] = fixed[i];
+  for (size_t i = 0; i < o->pvd.n; i++) names[n++] = o->pvd.file[i];
+  for (size_t i = 0; i < o->solid_pvd.n; i++) names[n++] = o->solid_pvd.file[i];
+  DIR *d = opendir(o->dir);
+  struct dirent *e;
+  while (d && (e = readdir(d))) {
+    const char *nm = e->d_name;
+    if (strstr(nm, ".tmp.")) continue;
+    if (!prefixed(nm, "avg_") && !prefixed(nm, "checkpoint_") && !prefixed(nm, "crash_")) continue;
+    if (n == cap) {
+      cap *= 2;
+      names = core_realloc(names, (size_t)cap * sizeof *names);
+      owned = core_realloc(owned, (size_t)cap * sizeof *owned);
+    }
+    owned[n_owned] = core_alloc(strlen(nm) + 1);
+    memcpy(owned[n_owned], nm, strlen(nm) + 1);
+    names[n++] = owned[n_owned++];
+  }
+  if (d) closedir(d);
+  qsort(names + n - n_owned, (size_t)n_owned, sizeof *names, cmp_names);
+  int rc = io_manifest_write(o->dir, names, n, o->comment, err);
+  for (int i = 0; i < n_owned; i++) free(owned[i]);
+  free(owned);
+  free(names);
+  return rc;
+}
+
+/* ------------------------------------------------------------------------ */
+
+static int start_fresh(struct sim *s, struct run_out *o, struct core_err *err) {
+  int rc = write_walls(s, o, err);
+  if (rc) return rc;
+  log_header(s, o);
+  rc = write_output(s, o, err);
+  sim_avg_sample(&o->avg, s); /* a window that opens at 0 starts with the initial state */
+  o->next_out = o->interval;
+  return rc;
+}
+
+static int start_resumed(struct sim *s, struct run_out *o, struct io_ckpt_reader *r, struct core_err *err) {
+  run_log(o, "resumed from %s: step %lld, t = %.9g s (written by demsph %s)", r->path, (long long)r->info.step,
+          r->info.time, r->info.code_version);
+  log_header(s, o);
+  return get_run(o, r, s->t, err);
+}
+
+/* What stops the loop after a step, besides an error. */
+static int stop_requested(const struct sim_observer *obs) { return obs && obs->stop && *obs->stop; }
+
 int sim_run(struct sim *s, const char *outdir, const struct sim_observer *obs, struct sim_failure *fail,
             struct core_err *err) {
   const struct config_case *cfg = s->cfg;
+  struct io_ckpt_reader *resume = obs ? obs->resume : NULL;
   struct run_out o;
-  int rc = open_outputs(s, &o, outdir, obs ? obs->log : NULL, err);
-  if (!rc) rc = write_walls(s, &o, err);
-  if (!rc) {
-    log_header(s, &o);
-    rc = write_output(s, &o, err);
-    sim_avg_sample(&o.avg, s); /* a window that opens at 0 starts with the initial state */
-  }
-  const double end = cfg->time.end, interval = cfg->output.interval;
-  double next_out = interval;
+  int rc = open_outputs(s, &o, outdir, obs ? obs->log : NULL, resume != NULL, err);
+  if (!rc) rc = resume ? start_resumed(s, &o, resume, err) : start_fresh(s, &o, err);
+  const double end = cfg->time.end, interval = o.interval;
   const double t0 = core_time();
   int64_t steps0 = s->step;
   double interval_t0 = t0;
   int64_t interval_steps0 = s->step;
-  while (!rc && s->t < end * (1.0 - 1e-12)) {
-    const double cap = fmin(next_out, end) - s->t;
+  int stopped = 0;
+  const int64_t max_steps = cfg->time.max_steps;
+  while (!rc && s->t < end * (1.0 - 1e-12) && !(max_steps > 0 && s->step >= max_steps)) {
+    const double cap = fmin(o.next_out, end) - s->t;
     rc = sim_step(s, cap, fail);
     if (rc) {
       run_log(&o, "UNSTABLE at step %lld, t = %.9g s, particle %lld: %s", (long long)fail->step, fail->time,
               (long long)fail->id, fail->cause);
       struct core_err werr;
       if (write_output(s, &o, &werr)) run_log(&o, "could not write the last state: %s", werr.msg);
+      if (write_checkpoint(s, &o, "crash", &werr)) run_log(&o, "could not write the crash checkpoint: %s", werr.msg);
       break;
     }
     sim_avg_sample(&o.avg, s);
     rc = sim_avg_write(&o.avg, s, o.dir, o.comment, 0, avg_log, &o, err);
     if (rc) break;
-    const int at_output = s->t >= next_out * (1.0 - 1e-12) || s->t >= end * (1.0 - 1e-12);
+    const int at_output = s->t >= o.next_out * (1.0 - 1e-12) || s->t >= end * (1.0 - 1e-12);
     const int at_limit = cfg->time.max_steps > 0 && s->step >= cfg->time.max_steps;
     if (at_output || at_limit) {
       /* the rate of the interval just done: a benchmark reads the settled
@@ -383,33 +692,56 @@ int sim_run(struct sim *s, const char *outdir, const struct sim_observer *obs, s
               now > interval_t0 ? (double)(s->step - interval_steps0) * n_part / (now - interval_t0) : 0.0,
               (long long)(s->step - interval_steps0), extra);
       rc = write_output(s, &o, err);
-      while (next_out <= s->t * (1.0 + 1e-12)) next_out += interval;
+      while (o.next_out <= s->t * (1.0 + 1e-12)) o.next_out += interval;
       interval_t0 = core_time();
       interval_steps0 = s->step;
     }
+    const int finished = at_limit || s->t >= end * (1.0 - 1e-12);
+    stopped = stop_requested(obs);
+    /* the end's checkpoint after the averages are written (below) would
+     * hold closed windows as open: it is written here, before them */
+    if (!rc && (stopped || ckpt_due(s, &o) || (finished && cfg->checkpoint.at_end)))
+      rc = write_checkpoint(s, &o, "checkpoint", err);
     if (obs && obs->on_step) {
       const double el = core_time() - t0;
       obs->on_step(obs->ctx, s, el > 0 ? (double)(s->step - steps0) / el : 0.0);
     }
-    if (at_limit) break;
+    if (at_limit || stopped) break;
   }
-  /* windows still open when the run stops (at its end, its step limit or
-   * when unstable) are written as they stand, marked as cut short */
-  struct core_err aerr;
-  const int arc = sim_avg_write(&o.avg, s, o.dir, o.comment, 1, avg_log, &o, &aerr);
-  if (arc && rc) run_log(&o, "could not write the averages: %s", aerr.msg);
-  if (arc && !rc) {
-    rc = arc;
-    if (err) *err = aerr;
+  if (stopped && !rc) {
+    run_log(&o, "stopped by a signal at step %lld, t = %.9g s; resume with --resume %s", (long long)s->step, s->t,
+            o.dir);
+  } else {
+    /* windows still open when the run stops (at its end, its step limit or
+     * when unstable) are written as they stand, marked as cut short */
+    struct core_err aerr;
+    const int arc = sim_avg_write(&o.avg, s, o.dir, o.comment, 1, avg_log, &o, &aerr);
+    if (arc && rc) run_log(&o, "could not write the averages: %s", aerr.msg);
+    if (arc && !rc) {
+      rc = arc;
+      if (err) *err = aerr;
+    }
   }
   if (!rc) {
     const double el = core_time() - t0;
     run_log(&o,
-            "done: %lld steps, t = %.6g s, %.1f s wall in the step loop, particle_steps_per_s=%.4g, "
+            "%s: %lld steps, t = %.6g s, %.1f s wall in the step loop, particle_steps_per_s=%.4g, "
             "peak_rss_mb=%.1f, %llu wall clamps",
-            (long long)s->step, s->t, el, el > 0 ? (double)(s->step - steps0) * (double)(s->fluid.n_local + s->solid.n_local) / el : 0.0,
+            stopped ? "stopped" : "done", (long long)s->step, s->t, el,
+            el > 0 ? (double)(s->step - steps0) * (double)(s->fluid.n_local + s->solid.n_local) / el : 0.0,
             (double)core_peak_rss() / 1e6, (unsigned long long)s->wall_clamps);
   }
+  if (o.log_file) fclose(o.log_file); /* closed first: the manifest hashes it */
+  o.log_file = NULL;
+  if (o.dir) {
+    struct core_err merr;
+    const int mrc = write_manifest(&o, &merr);
+    if (mrc && !rc) {
+      rc = mrc;
+      if (err) *err = merr;
+    }
+  }
   close_outputs(&o);
+  if (!rc && stopped) rc = CORE_STOPPED;
   return rc;
 }

@@ -566,7 +566,7 @@ Test(avg_run, one_and_two_threads_write_the_same_files, .timeout = 300) {
 }
 
 /* Point probes are untouched by averaging probes beside them: probes.csv is
- * byte for byte the same. */
+ * byte for byte the same below its provenance line. */
 Test(avg_run, point_probes_unchanged_beside_averaging_probes, .timeout = 300) {
   char dir[64], cmd[2048], a[256], b[256];
   snprintf(dir, sizeof dir, "/tmp/demsph-avg-XXXXXX");
@@ -585,7 +585,10 @@ Test(avg_run, point_probes_unchanged_beside_averaging_probes, .timeout = 300) {
   snprintf(b, sizeof b, "%s/avg/probes.csv", dir);
   size_t la, lb;
   char *ta = slurp(a, &la), *tb = slurp(b, &lb);
-  cr_expect(la == lb && memcmp(ta, tb, la) == 0, "probes.csv differs:\n%s\n---\n%s", ta, tb);
+  /* the tables after their provenance line (whose case hash differs: the cases do) */
+  const char *da = ta[0] == '#' ? strchr(ta, '\n') : ta, *db = tb[0] == '#' ? strchr(tb, '\n') : tb;
+  cr_assert(da && db);
+  cr_expect(strcmp(da, db) == 0, "probes.csv differs:\n%s\n---\n%s", ta, tb);
   free(ta);
   free(tb);
   snprintf(b, sizeof b, "%s/avg/avg_box.csv", dir);

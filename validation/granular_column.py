@@ -33,7 +33,7 @@ def correlation(a):
 
 def rows(path):
     with open(path, newline="") as fh:
-        return [r for r in csv.DictReader(fh)]
+        return [r for r in csv.DictReader(ln for ln in fh if not ln.startswith("#"))]
 
 
 def analyse(outdir, gate_x):

@@ -64,7 +64,7 @@ def summary(out):
 def torque_stats(out, column, start):
     """Mean, std and the two half-window means of a diagnostics column after `start`."""
     with open(os.path.join(out, "diagnostics.csv"), newline="") as f:
-        rows = list(csv.DictReader(f))
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
     if not rows or column not in rows[0]:
         return None
     vals = [float(r[column]) for r in rows if float(r["time"]) >= start]
