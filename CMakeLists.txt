@@ -33,19 +33,30 @@ if(DEMSPH_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE DEMSPH_GIT_HASH
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT DEMSPH_GIT_HASH)
-  set(DEMSPH_GIT_HASH "unknown")
+# Features of this build, for --version and run.log (provenance of every result).
+set(DEMSPH_FEATURES "OpenMP ${OpenMP_C_VERSION}, libyaml ${YAML_VERSION}, xxhash ${XXHASH_VERSION}, checkpoint format 1")
+if(DEMSPH_NATIVE AND NOT DEMSPH_SANITIZE)
+  string(APPEND DEMSPH_FEATURES ", -march=native")
 endif()
-configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/version.h @ONLY)
+if(DEMSPH_SANITIZE)
+  string(APPEND DEMSPH_FEATURES ", AddressSanitizer + UBSan")
+endif()
+if(DEMSPH_WERROR)
+  string(APPEND DEMSPH_FEATURES ", -Werror")
+endif()
+add_custom_target(demsph_version
+  COMMAND ${CMAKE_COMMAND} -DSRC_DIR=${CMAKE_SOURCE_DIR} -DDST=${CMAKE_BINARY_DIR}/generated/version.h
+          -DPROJECT_VERSION=${PROJECT_VERSION} -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
+          "-DDEMSPH_FEATURES=${DEMSPH_FEATURES}" -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/version.h
+  COMMENT "version.h (git hash)")
 
 # Every module except the command-line entry point goes into one library that
 # the program, the tests and the benchmark link against.
 file(GLOB DEMSPH_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
 list(REMOVE_ITEM DEMSPH_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/main.c)
 add_library(demsph_core STATIC ${DEMSPH_LIB_SOURCES})
+add_dependencies(demsph_core demsph_version)
 target_include_directories(demsph_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(demsph_core PUBLIC OpenMP::OpenMP_C PkgConfig::YAML PkgConfig::XXHASH m)
 

@@ -374,8 +374,8 @@ static int open_resume(const struct cli_args *a, const struct config_case *c, st
 
 int main(int argc, char **argv) {
   if (argc >= 2 && (!strcmp(argv[1], "--version") || !strcmp(argv[1], "-V"))) {
-    printf("demsph %s (git %s, %s build, OpenMP %d, max %d threads)\n", DEMSPH_VERSION, DEMSPH_GIT_HASH,
-           DEMSPH_BUILD_TYPE, _OPENMP, omp_get_max_threads());
+    printf("demsph %s (git %s, %s build)\nfeatures: %s\nthreads: up to %d (OMP_NUM_THREADS or --threads)\n",
+           DEMSPH_VERSION, DEMSPH_GIT_HASH, DEMSPH_BUILD_TYPE, DEMSPH_FEATURES, omp_get_max_threads());
     return 0;
   }
   if (argc >= 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {

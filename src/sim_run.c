@@ -309,8 +309,8 @@ static void log_meshes(struct run_out *o, const struct geom *g) {
 
 static void log_header(const struct sim *s, struct run_out *o) {
   const struct config_case *cfg = s->cfg;
-  run_log(o, "demsph %s (git %s, %s build), %d threads", DEMSPH_VERSION, DEMSPH_GIT_HASH, DEMSPH_BUILD_TYPE,
-          omp_get_max_threads());
+  run_log(o, "demsph %s (git %s, %s build; %s), %d threads", DEMSPH_VERSION, DEMSPH_GIT_HASH, DEMSPH_BUILD_TYPE,
+          DEMSPH_FEATURES, omp_get_max_threads());
   run_log(o, "case %s (%s), hash %016llx", cfg->name, cfg->path, (unsigned long long)cfg->hash);
   for (int w = 0; w < cfg->walls.n_obj; w++)
     if (geom_motion_moving(&cfg->walls, w)) {

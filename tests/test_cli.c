@@ -40,6 +40,7 @@ Test(cli, version_and_help) {
   char out[4096];
   cr_assert_eq(run_cmd(DEMSPH_BINARY " --version", out, sizeof out), 0);
   cr_assert(strstr(out, "demsph 0.") != NULL, "%s", out);
+  cr_assert(strstr(out, "features: OpenMP") != NULL, "--version names the build's features: %s", out);
   cr_assert_eq(run_cmd(DEMSPH_BINARY " --help", out, sizeof out), 0);
   cr_assert(strstr(out, "demsph run CASE.yaml") != NULL, "%s", out);
   cr_assert_eq(run_cmd(DEMSPH_BINARY " frobnicate x.yaml", out, sizeof out), 1);
