@@ -74,6 +74,9 @@ struct config_fluid {
   struct geom regions;     /* one object per liquid region (clipped by the walls) */
   struct config_placement *region_place; /* one per node of `regions` */
   double (*region_velocity)[3]; /* initial velocity of each region [m/s]; default 0 */
+  double density_ratio_min; /* the run stops when a particle's intrinsic density n/ε falls below
+                               this × ρ0; default 0.5, in [0, 1) */
+  double density_ratio_max; /* ... or rises above this × ρ0; default 2, > 1 */
 };
 
 
@@ -127,6 +130,8 @@ struct config_grains {
   struct geom regions;     /* one object per grain region (clipped by the walls) */
   struct config_placement *region_place;
   struct config_grain_region *region; /* one per region object */
+  double max_overlap;      /* the run stops when a contact overlaps more than this fraction of the
+                              smaller radius; default 0.5, in (0, 2] */
 };
 
 enum config_drag { DRAG_GIDASPOW = 0, DRAG_DI_FELICE = 1, DRAG_SCHILLER_NAUMANN = 2 };

@@ -67,6 +67,8 @@ static const struct config_field fluid_rows[] = {
     NUM("wall_guard", F, wall_guard, 0, 0.25, BOUND_OPEN, 0, 0.5, BOUND_CLOSED),
     BOOL("hydrostatic_init", F, hydrostatic_init, 1),
     NUM("gamma_grid_dx", F, gamma_grid_dx, 0, 0, BOUND_NONE, 0, 0, BOUND_NONE),
+    NUM("density_ratio_min", F, density_ratio_min, 0, 0.5, BOUND_CLOSED, 0, 1, BOUND_OPEN),
+    NUM("density_ratio_max", F, density_ratio_max, 0, 2, BOUND_OPEN, 1, INF, BOUND_NONE),
     CUSTOM("regions", 1),
 };
 #undef F
@@ -132,6 +134,7 @@ static const struct config_field grains_rows[] = {
     NUM("skin", GR, skin, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
     NUM("dt_factor", GR, dt_factor, 0, 0.05, BOUND_OPEN, 0, 0.2, BOUND_CLOSED),
     NUM("impact_speed", GR, impact_speed, 0, 1, BOUND_OPEN, 0, INF, BOUND_NONE),
+    NUM("max_overlap", GR, max_overlap, 0, 0.5, BOUND_OPEN, 0, 2, BOUND_CLOSED),
     CUSTOM("materials", 1),
     CUSTOM("regions", 1),
 };

@@ -1033,6 +1033,7 @@ static int forces_eval(struct dem *d, struct part_solid *s, const struct geom *w
                  bad->fault_count, PART_SOLID_SLOTS);
       else
         snprintf(fault->cause, sizeof fault->cause, "non-finite contact force or torque");
+      snprintf(fault->field, sizeof fault->field, "%s", bad->fault_kind == 1 ? "contacts" : "force");
     }
     return CORE_ERR_UNSTABLE;
   }
@@ -1142,10 +1143,16 @@ int dem_step(struct dem *d, struct part_solid *s, const struct geom *walls, doub
   if (bad < nl) {
     if (fault) {
       const double *r = rec + DEM_REC * bad;
+      const int pos_ok = isfinite(s->x[bad]) && isfinite(s->y[bad]) && isfinite(s->z[bad]);
+      const int vel_ok = isfinite(r[4]) && isfinite(r[5]) && isfinite(r[6]);
+      const int spin_ok = isfinite(r[7]) && isfinite(r[8]) && isfinite(r[9]);
+      /* a finite position outside the box, or a non-finite one; else the velocity or spin */
+      const char *field = !pos_ok || (vel_ok && spin_ok) ? "position" : !vel_ok ? "velocity" : "spin";
       fault->id = s->id[bad];
-      snprintf(fault->cause, sizeof fault->cause,
-               "grain left the domain or is not finite: x = (%g, %g, %g), v = (%g, %g, %g)", s->x[bad], s->y[bad],
-               s->z[bad], r[4], r[5], r[6]);
+      snprintf(fault->field, sizeof fault->field, "%s", field);
+      snprintf(fault->cause, sizeof fault->cause, "%s: x = (%g, %g, %g), v = (%g, %g, %g), spin = (%g, %g, %g)",
+               pos_ok && vel_ok && spin_ok ? "grain left the domain" : "non-finite grain state", s->x[bad],
+               s->y[bad], s->z[bad], r[4], r[5], r[6], r[7], r[8], r[9]);
     }
     return CORE_ERR_UNSTABLE;
   }

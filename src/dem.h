@@ -54,6 +54,7 @@ struct dem_params {
 struct dem_fault {
   int64_t id;          /* grain id */
   char cause[256];
+  char field[24];      /* what failed: position, velocity, spin, force, contacts, wall_faces, diameter */
 };
 
 struct dem {

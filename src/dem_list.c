@@ -316,10 +316,11 @@ static void list_pairs(struct dem *d, const struct part_solid *s) {
   memset(w->pair_touch, 0, np ? np : 1);
 }
 
-static int fail_grain(struct dem_fault *fault, int64_t id, const char *cause) {
+static int fail_grain(struct dem_fault *fault, int64_t id, const char *field, const char *cause) {
   if (fault) {
     fault->id = id;
     snprintf(fault->cause, sizeof fault->cause, "%s", cause);
+    snprintf(fault->field, sizeof fault->field, "%s", field);
   }
   return CORE_ERR_UNSTABLE;
 }
@@ -371,10 +372,10 @@ int dem_list_rebuild(struct dem *d, struct part_solid *s, const struct geom *wal
     char msg[200];
     snprintf(msg, sizeof msg, "grain outside the domain at rebuild: (%g, %g, %g)", s->x[bad], s->y[bad],
              s->z[bad]);
-    return fail_grain(fault, s->id[bad], msg);
+    return fail_grain(fault, s->id[bad], "position", msg);
   }
   if (dmax > d->d_max) {
-    return fail_grain(fault, -1, "a grain is larger than the largest diameter at set-up (set up again)");
+    return fail_grain(fault, -1, "diameter", "a grain is larger than the largest diameter at set-up (set up again)");
   }
 
   /* stable counting sort of the owned grains by cell, the cells in Morton
@@ -494,7 +495,7 @@ int dem_list_rebuild(struct dem *d, struct part_solid *s, const struct geom *wal
   } else {
     memset(w->count, 0, nl * sizeof(uint32_t));
   }
-  if (too_many < nl) return fail_grain(fault, s->id[too_many], "more than 64 wall faces within reach");
+  if (too_many < nl) return fail_grain(fault, s->id[too_many], "wall_faces", "more than 64 wall faces within reach");
   total = offsets_from_counts(w->count, nl, d->face_start);
   if (total > d->face_cap || !d->face) {
     size_t cap = d->face_cap;

@@ -1,8 +1,10 @@
 /* cli: the demsph command line — run, check, --version, --help — and the
  * progress display. No physics here. */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* feenableexcept (glibc) */
 #include <errno.h>
+#include <fenv.h>
 #include <omp.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -22,18 +24,27 @@ struct cli_args {
   const char *sets[MAX_SETS];
   int n_sets;
   int threads;          /* 0: OpenMP default */
+  int fpe;              /* 1: --fpe, trap invalid operations, division by zero and overflow */
 };
 
 static void print_help(FILE *f) {
   fprintf(f,
           "demsph %s — DEM–SPH solid–liquid flows with signed-distance walls\n\n"
           "usage:\n"
-          "  demsph run CASE.yaml [-o OUTDIR] [--set key.path=value]... [--threads N]\n"
+          "  demsph run CASE.yaml [-o OUTDIR] [--set key.path=value]... [--threads N] [--fpe]\n"
           "  demsph check CASE.yaml [--set key.path=value]...\n"
           "  demsph --version | --help\n\n"
           "run    simulates the case; writes OUTDIR (default results/<case name>): used_case.yaml,\n"
           "       walls.vtp, fluid.pvd + fluid_NNNNNN.vtp (liquid), solid.pvd + solid_NNNNNN.vtp (grains),\n"
           "       diagnostics.csv, probes.csv, avg_NAME*.csv (averaging probes), run.log\n"
+          "       A run that goes unstable (non-finite state, liquid density outside fluid.density_ratio_min/max\n"
+          "       x rho0, grain overlap above grains.max_overlap, a particle through a wall or out of the domain,\n"
+          "       dt below time.dt_min) stops with exit status 3, naming step, time, particle, field and\n"
+          "       position; it writes its last state and crash_STEP_fluid.vtp / crash_STEP_solid.vtp, the\n"
+          "       particles near the failure with their distance from it\n"
+          "       --fpe  traps floating-point exceptions (invalid operation, division by zero, overflow)\n"
+          "              where they happen: one line on stderr and exit status 3, no last state (for\n"
+          "              debugging: run it under gdb to see the line)\n"
           "check  validates the case and prints what the run will be (particles or grains, h, c0,\n"
           "       contact time, dt and the limit that sets it, memory)\n\n"
           "exit status: 0 ok, 1 usage, 2 bad case file, 3 run went unstable, 4 i/o error, 5 memory\n"
@@ -62,6 +73,8 @@ static int parse_args(int argc, char **argv, struct cli_args *a) {
       if (!end || *end || t < 1 || t > 4096)
         return fprintf(stderr, "demsph: --threads: expected a positive integer, got '%s'\n", argv[i]), -1;
       a->threads = (int)t;
+    } else if (!strcmp(arg, "--fpe")) {
+      a->fpe = 1;
     } else if (arg[0] == '-' && arg[1]) {
       return fprintf(stderr, "demsph: unknown option '%s' (see demsph --help)\n", arg), -1;
     } else if (!a->command) {
@@ -223,6 +236,48 @@ static void print_check_grains(const struct sim *s) {
            c->time.settle, c->time.settle_speed);
 }
 
+/* --- --fpe: the handler may only call async-signal-safe functions (write, _exit) --- */
+static void fpe_write(const char *msg, size_t len) {
+  ssize_t r = write(STDERR_FILENO, msg, len);
+  (void)r; /* nothing to be done if stderr is gone */
+}
+#define FPE_WRITE(lit) fpe_write(lit, sizeof lit - 1)
+
+static void fpe_handler(int sig, siginfo_t *si, void *uc) {
+  (void)sig, (void)uc;
+  FPE_WRITE("demsph: --fpe: floating-point exception: ");
+  switch (si->si_code) {
+  case FPE_FLTINV: FPE_WRITE("invalid operation (a NaN made from numbers)"); break;
+  case FPE_FLTDIV: FPE_WRITE("division by zero"); break;
+  case FPE_FLTOVF: FPE_WRITE("overflow"); break;
+  case FPE_INTDIV: FPE_WRITE("integer division by zero"); break;
+  default: FPE_WRITE("SIGFPE"); break;
+  }
+  /* the instruction's address, for addr2line -e demsph (PIE: minus the load address) */
+  char hex[2 + 16];
+  uintptr_t v = (uintptr_t)si->si_addr;
+  hex[0] = '0', hex[1] = 'x';
+  for (int k = 0; k < 16; k++) hex[2 + k] = "0123456789abcdef"[(v >> (60 - 4 * k)) & 15];
+  FPE_WRITE(" at instruction ");
+  fpe_write(hex, sizeof hex);
+  FPE_WRITE("; stopped (exit status 3), no last state written\n");
+  _exit(CORE_ERR_UNSTABLE);
+}
+
+/* Before any OpenMP region: the threads of the pool inherit the enabled
+ * exceptions from the thread that creates them. */
+static int fpe_enable(void) {
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_sigaction = fpe_handler;
+  sa.sa_flags = SA_SIGINFO;
+  sigemptyset(&sa.sa_mask);
+  if (sigaction(SIGFPE, &sa, NULL) != 0) return fprintf(stderr, "demsph: --fpe: sigaction: %s\n", strerror(errno)), -1;
+  if (feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW) == -1)
+    return fprintf(stderr, "demsph: --fpe: this machine cannot trap floating-point exceptions\n"), -1;
+  return 0;
+}
+
 static int write_used_case(const struct config_case *c, const char *outdir, struct core_err *err) {
   char path[4200];
   snprintf(path, sizeof path, "%s/used_case.yaml", outdir);
@@ -260,12 +315,17 @@ static int cmd_run(const struct cli_args *a, struct config_case *c, struct sim *
   rc = sim_run(s, outdir, &obs, &fail, &err);
   if (pr.tty) fputc('\n', stderr);
   if (rc == CORE_ERR_UNSTABLE) {
-    fprintf(stderr,
-            "demsph: run went unstable at step %lld, t = %.9g s, particle id %lld: %s\n"
-            "demsph: the last state is in %s (%s)\n",
-            (long long)fail.step, fail.time, (long long)fail.id, fail.cause, outdir,
-            s->has_fluid ? "try a smaller fluid.dx, time.cfl or a larger fluid.sound_speed"
-                         : "try a smaller grains.dt_factor or stiffer grains");
+    char what[1024];
+    sim_failure_describe(&fail, what, sizeof what);
+    fprintf(stderr, "demsph: run went unstable at step %lld, t = %.9g s, %s\n", (long long)fail.step, fail.time,
+            what);
+    if (fail.crash[0])
+      fprintf(stderr, "demsph: the particles within %.3g m of it are in %s: %s\n", sim_crash_radius(s), outdir,
+              fail.crash);
+    fprintf(stderr, "demsph: the last state is in %s (%s)\n", outdir,
+            fail.phase == SIM_PHASE_GRAIN || !s->has_fluid ? "try a smaller grains.dt_factor or stiffer grains"
+                                                           : "try a smaller fluid.dx, time.cfl or a larger "
+                                                             "fluid.sound_speed");
   } else if (rc) {
     fprintf(stderr, "demsph: %s\n", err.msg);
   } else {
@@ -287,6 +347,7 @@ int main(int argc, char **argv) {
   }
   struct cli_args a;
   if (parse_args(argc, argv, &a) != 0) return CORE_ERR_USAGE;
+  if (a.fpe && fpe_enable() != 0) return CORE_ERR_USAGE;
   if (a.threads > 0) omp_set_num_threads(a.threads);
 
   struct config_case c;

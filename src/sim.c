@@ -243,9 +243,12 @@ int sim_damped_steps(struct sim *s, double duration, double tau, const char *sta
   struct sim_failure fail;
   const double t0 = s->t;
   while (s->t - t0 < duration * (1.0 - 1e-12)) {
-    if (sim_step(s, duration - (s->t - t0), &fail) != CORE_OK)
-      return core_fail(err, CORE_ERR_UNSTABLE, "%s: %s went unstable at t = %.6g s (particle %lld: %s)",
-                       s->cfg->path, stage, fail.time, (long long)fail.id, fail.cause);
+    if (sim_step(s, duration - (s->t - t0), &fail) != CORE_OK) {
+      char what[1024];
+      sim_failure_describe(&fail, what, sizeof what);
+      return core_fail(err, CORE_ERR_UNSTABLE, "%s: %s went unstable at step %lld, t = %.6g s (%s)", s->cfg->path,
+                       stage, (long long)fail.step, fail.time, what);
+    }
     const double damp = 1.0 / (1.0 + s->dt / tau);
     for (size_t a = 0; a < p->n_local; a++) {
       p->vx[a] *= damp;
@@ -412,25 +415,140 @@ size_t sim_bytes(const struct sim *s) {
          (s->coupled ? couple_bytes(&s->couple) + geom_gamma_bytes(&s->gamma_c) + 2 * s->fluid.cap * 8 : 0);
 }
 
-static int fail_at(struct sim *s, struct sim_failure *fail, long a, const char *cause) {
+const char *sim_phase_name(enum sim_phase ph) {
+  switch (ph) {
+  case SIM_PHASE_LIQUID: return "liquid";
+  case SIM_PHASE_GRAIN: return "grain";
+  case SIM_PHASE_NONE: break;
+  }
+  return "";
+}
+
+int sim_fail(const struct sim *s, struct sim_failure *fail, enum sim_phase phase, int64_t id, const char *field,
+             const double *pos, const char *cause) {
   fail->step = s->step;
   fail->time = s->t;
-  fail->id = a >= 0 ? s->fluid.id[a] : -1;
+  fail->id = id;
+  fail->phase = id >= 0 ? phase : SIM_PHASE_NONE;
+  snprintf(fail->field, sizeof fail->field, "%s", field ? field : "");
+  fail->x = pos ? pos[0] : NAN;
+  fail->y = pos ? pos[1] : NAN;
+  fail->z = pos ? pos[2] : NAN;
   snprintf(fail->cause, sizeof fail->cause, "%s", cause);
+  fail->crash[0] = '\0';
   return CORE_ERR_UNSTABLE;
 }
 
-/* First owned particle with a non-finite or non-positive state, or -1. */
-static long first_broken(const struct part_fluid *p) {
+void sim_failure_describe(const struct sim_failure *f, char *buf, size_t len) {
+  size_t n = 0;
+  if (f->id >= 0)
+    n += (size_t)snprintf(buf + n, len - n, "%s id %lld",
+                          f->phase == SIM_PHASE_GRAIN ? "grain" : f->phase == SIM_PHASE_LIQUID ? "liquid particle"
+                                                                                                : "particle",
+                          (long long)f->id);
+  else
+    n += (size_t)snprintf(buf + n, len - n, "no particle");
+  if (n < len && f->field[0]) n += (size_t)snprintf(buf + n, len - n, ", field %s", f->field);
+  /* a particle's position even when it is NaN (that is news too); isnan, not
+   * a comparison: a NaN must not raise FE_INVALID under --fpe */
+  if (n < len && (f->id >= 0 || !(isnan(f->x) && isnan(f->y) && isnan(f->z))))
+    n += (size_t)snprintf(buf + n, len - n, ", at (%.6g, %.6g, %.6g) m", f->x, f->y, f->z);
+  if (n < len) snprintf(buf + n, len - n, ": %s", f->cause);
+}
+
+static int fail_at(struct sim *s, struct sim_failure *fail, long a, const char *field, const char *cause) {
+  const struct part_fluid *p = &s->fluid;
+  const double pos[3] = {a >= 0 ? p->x[a] : NAN, a >= 0 ? p->y[a] : NAN, a >= 0 ? p->z[a] : NAN};
+  return sim_fail(s, fail, SIM_PHASE_LIQUID, a >= 0 ? p->id[a] : -1, field, a >= 0 ? pos : NULL, cause);
+}
+
+/* First owned particle whose state is broken, or -1: a non-finite position,
+ * velocity or density, or an intrinsic density n/ε outside [lo, hi] (lo, hi
+ * already times ρ0; eps NULL: ε = 1). One pass with a min-index reduction,
+ * so that the particle named is the same for any thread count. */
+static long first_broken(const struct part_fluid *p, const double *eps, double lo, double hi) {
   const size_t n = p->n_local;
   size_t first = n;
 #pragma omp parallel for schedule(static) reduction(min : first)
   for (size_t a = 0; a < n; a++) {
-    const double sum = p->x[a] + p->y[a] + p->z[a] + p->vx[a] + p->vy[a] + p->vz[a];
-    if (!isfinite(sum) || !(p->dens[a] > 0.0) || !isfinite(p->dens[a]))
+    const double d = p->dens[a], e = eps ? eps[a] : 1.0;
+    const double sum = p->x[a] + p->y[a] + p->z[a] + p->vx[a] + p->vy[a] + p->vz[a] + d;
+    /* written so that NaN fails every test (and the comparisons see finite values only) */
+    if (!isfinite(sum) || !(d > 0.0 && d >= lo * e && d <= hi * e))
       if (a < first) first = a;
   }
   return first < n ? (long)first : -1;
+}
+
+static int finite3(double a, double b, double c) { return isfinite(a) && isfinite(b) && isfinite(c); }
+
+/* Names what is wrong with particle a: the first broken one of density,
+ * pressure, acceleration, velocity and position — the order in which one
+ * makes the next non-finite through the EOS, the sweep, the kick and the
+ * drift —, else its density outside the bounds. */
+static int fail_broken(struct sim *s, struct sim_failure *fail, long a) {
+  const struct part_fluid *p = &s->fluid;
+  const struct config_fluid *fl = &s->cfg->fluid;
+  const double e = s->coupled ? p->eps[a] : 1.0, d = p->dens[a];
+  char why[400];
+  const char *field;
+  if (!isfinite(d) || !(d > 0.0)) {
+    field = "density";
+    snprintf(why, sizeof why, "non-finite or non-positive density %.6g kg/m^3", d);
+  } else if (!isfinite(p->pres[a])) {
+    field = "pressure";
+    snprintf(why, sizeof why, "non-finite pressure %.6g Pa at density %.6g kg/m^3 (c0 = %.6g m/s)", p->pres[a], d,
+             s->sph.c0);
+  } else if (!finite3(p->ax[a], p->ay[a], p->az[a])) {
+    field = "acceleration";
+    snprintf(why, sizeof why, "non-finite acceleration (%.6g, %.6g, %.6g) m/s^2 (force per unit mass)", p->ax[a],
+             p->ay[a], p->az[a]);
+  } else if (!finite3(p->vx[a], p->vy[a], p->vz[a])) {
+    field = "velocity";
+    snprintf(why, sizeof why, "non-finite velocity (%.6g, %.6g, %.6g) m/s", p->vx[a], p->vy[a], p->vz[a]);
+  } else if (!finite3(p->x[a], p->y[a], p->z[a])) {
+    field = "position";
+    snprintf(why, sizeof why, "non-finite position");
+  } else {
+    field = "density";
+    snprintf(why, sizeof why,
+             "intrinsic density %.6g kg/m^3 = %.4g rho0 outside [%g, %g] rho0 (fluid.density_ratio_min, "
+             "fluid.density_ratio_max; voidage %.4g, speed %.6g m/s)",
+             d / e, d / (e * fl->density), fl->density_ratio_min, fl->density_ratio_max, e,
+             sqrt(p->vx[a] * p->vx[a] + p->vy[a] * p->vy[a] + p->vz[a] * p->vz[a]));
+  }
+  return fail_at(s, fail, a, field, why);
+}
+
+/* The particle that sets the acoustic (fastest |w|) or force (largest |a|)
+ * limit, or -1 for the others: a serial scan, only when a run fails. */
+static long dt_limiting_particle(const struct sim *s) {
+  const struct part_fluid *p = &s->fluid;
+  if (s->dt_limit != SIM_DT_CFL && s->dt_limit != SIM_DT_FORCE) return -1;
+  const double *vx = s->dt_limit == SIM_DT_CFL ? p->wx : p->ax, *vy = s->dt_limit == SIM_DT_CFL ? p->wy : p->ay,
+               *vz = s->dt_limit == SIM_DT_CFL ? p->wz : p->az;
+  long best = -1;
+  double m = -1.0;
+  for (size_t a = 0; a < p->n_local; a++) {
+    const double v2 = vx[a] * vx[a] + vy[a] * vy[a] + vz[a] * vz[a];
+    if (v2 > m) m = v2, best = (long)a;
+  }
+  return best;
+}
+
+static int fail_dt(struct sim *s, struct sim_failure *fail, double next) {
+  char why[400];
+  const long a = dt_limiting_particle(s);
+  const struct part_fluid *p = &s->fluid;
+  int n = snprintf(why, sizeof why, "time step collapsed to %.3g s (limit %s) below time.dt_min = %.3g s", next,
+                   sim_dt_limit_name(s->dt_limit), s->cfg->time.dt_min);
+  if (a >= 0 && s->dt_limit == SIM_DT_CFL)
+    snprintf(why + n, sizeof why - (size_t)n, "; the fastest particle moves at %.6g m/s (c0 %.6g m/s)",
+             sqrt(p->wx[a] * p->wx[a] + p->wy[a] * p->wy[a] + p->wz[a] * p->wz[a]), s->sph.c0);
+  else if (a >= 0)
+    snprintf(why + n, sizeof why - (size_t)n, "; the largest acceleration is %.6g m/s^2",
+             sqrt(p->ax[a] * p->ax[a] + p->ay[a] * p->ay[a] + p->az[a] * p->az[a]));
+  return fail_at(s, fail, a, "dt", why);
 }
 
 /* Half kick of velocity and density over `half` seconds. */
@@ -488,16 +606,16 @@ int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
   s->wall_clamps += sph_wall_guard(&s->sph, &s->gamma, walls, p, &outside);
   if (outside >= 0) {
     s->lost++;
-    snprintf(why, sizeof why, "particle crossed a wall (distance %.3g m outside) at (%.6g, %.6g, %.6g)",
-             -p->phi[outside], p->x[outside], p->y[outside], p->z[outside]);
-    return fail_at(s, fail, outside, why);
+    snprintf(why, sizeof why, "particle crossed a wall (distance %.3g m outside)", -p->phi[outside]);
+    return fail_at(s, fail, outside, "position", why);
   }
   long bad = nbr_sort_fluid(&s->grid, p);
+  if (bad >= 0 && !finite3(p->x[bad], p->y[bad], p->z[bad])) return fail_broken(s, fail, bad); /* not lost: broken */
   if (bad >= 0) {
     s->lost++;
-    snprintf(why, sizeof why, "particle left the domain box at (%.6g, %.6g, %.6g)", p->x[bad], p->y[bad],
-             p->z[bad]);
-    return fail_at(s, fail, bad, why);
+    snprintf(why, sizeof why, "particle left the domain box [%g, %g] x [%g, %g] x [%g, %g]", s->domain_lo[0],
+             s->domain_hi[0], s->domain_lo[1], s->domain_hi[1], s->domain_lo[2], s->domain_hi[2]);
+    return fail_at(s, fail, bad, "position", why);
   }
   /* evaluate forces at the predicted end-of-step velocity and density */
   const double *cx = s->coupled ? p->cax : p->ax, *cy = s->coupled ? p->cay : p->ay,
@@ -515,18 +633,11 @@ int sim_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
   else kick(p, half);
   s->t += dt;
   s->step++;
-  long broken = first_broken(p);
-  if (broken >= 0) {
-    snprintf(why, sizeof why, "non-finite or non-positive state (density %.6g kg/m^3, speed %.6g m/s)",
-             p->dens[broken],
-             sqrt(p->vx[broken] * p->vx[broken] + p->vy[broken] * p->vy[broken] + p->vz[broken] * p->vz[broken]));
-    return fail_at(s, fail, broken, why);
-  }
+  const struct config_fluid *fl = &s->cfg->fluid;
+  long broken = first_broken(p, s->coupled ? p->eps : NULL, fl->density_ratio_min * fl->density,
+                             fl->density_ratio_max * fl->density);
+  if (broken >= 0) return fail_broken(s, fail, broken);
   const double next = sim_dt_from_limits(s);
-  if (!(next >= s->cfg->time.dt_min)) {
-    snprintf(why, sizeof why, "time step collapsed to %.3g s (limit %s) below time.dt_min = %.3g s", next,
-             sim_dt_limit_name(s->dt_limit), s->cfg->time.dt_min);
-    return fail_at(s, fail, -1, why);
-  }
+  if (!(next >= s->cfg->time.dt_min)) return fail_dt(s, fail, next);
   return CORE_OK;
 }

@@ -21,13 +21,31 @@ enum sim_dt_limit {
 };
 const char *sim_dt_limit_name(enum sim_dt_limit l);
 
+/* Which particle set a failure belongs to. */
+enum sim_phase { SIM_PHASE_NONE = 0, SIM_PHASE_LIQUID, SIM_PHASE_GRAIN };
+const char *sim_phase_name(enum sim_phase ph); /* "liquid", "grain", "" */
+
 /* Why a run stopped early. */
 struct sim_failure {
   int64_t step;
   double time;
   int64_t id;         /* particle id, -1 if none */
   char cause[512];
+  enum sim_phase phase; /* what id is: a liquid particle or a grain (NONE with id -1) */
+  char field[32];     /* the quantity that failed: position, velocity, acceleration, density,
+                       * spin, force, overlap, contacts, dt, ... ("" if unknown) */
+  double x, y, z;     /* where [m]: the particle's position; NaN where there is none */
+  char crash[192];    /* the crash_*.vtp files written (names in the output directory, ", "
+                       * between them); "" if none */
 };
+struct sim;
+/* Fills *fail for the current step and time and returns CORE_ERR_UNSTABLE;
+ * pos may be NULL (no position: NaN). */
+int sim_fail(const struct sim *s, struct sim_failure *fail, enum sim_phase phase, int64_t id, const char *field,
+             const double *pos, const char *cause);
+/* One line for people: "liquid particle 12, field density, at (x, y, z) m: CAUSE"
+ * (the parts that are missing left out). */
+void sim_failure_describe(const struct sim_failure *f, char *buf, size_t len);
 
 struct sim {
   const struct config_case *cfg;
@@ -97,6 +115,11 @@ void sim_grains_free(struct sim *s);
  * restarts at t = 0 with the grains at rest. */
 int sim_grains_settle(struct sim *s, struct core_err *err);
 int sim_grains_step(struct sim *s, double dt_cap, struct sim_failure *fail);
+/* A failure of grain `id` (its position looked up; -1: none), as sim_fail. */
+int sim_grain_fail(struct sim *s, struct sim_failure *fail, int64_t id, const char *field, const char *cause);
+/* After a grain step: CORE_ERR_UNSTABLE if the last evaluation's largest
+ * overlap exceeds grains.max_overlap (of the smaller radius). */
+int sim_grains_check(struct sim *s, struct sim_failure *fail);
 
 /* --- liquid and grains together (sim_couple.c) --- */
 /* The liquid's walls: those of the run (gates removed) when grains settle behind gates. */
@@ -132,6 +155,17 @@ size_t sim_bytes(const struct sim *s);
 
 /* Time-step limits for the current extremes; returns the smallest. */
 double sim_dt_from_limits(struct sim *s);
+
+/* --- what is written when a run fails (sim_crash.c) --- */
+/* Writes OUTDIR/crash_STEP_fluid.vtp (liquid) and/or crash_STEP_solid.vtp
+ * (grains): the particles within sim_crash_radius of the failure's position
+ * (all of them if it has none), with the fields of the normal frames and their
+ * `distance` from it. The names written go to `names` (", " between them). */
+int sim_crash_write(const struct sim *s, const struct sim_failure *f, const char *outdir, const char *comment,
+                    char *names, size_t names_len, struct core_err *err);
+/* Radius of the neighbourhood written [m]: 3 kernel supports of the liquid
+ * or 3 largest grain diameters, whichever is larger. */
+double sim_crash_radius(const struct sim *s);
 
 /* --- running a case to its end with outputs (sim_run.c) --- */
 struct sim_observer {

@@ -80,12 +80,12 @@ int sim_couple_grain_substeps(struct sim *s, double dt, struct sim_failure *fail
   for (int64_t i = 0; i < s->dem_substeps; i++) {
     struct dem_fault f;
     sim_walls_at(s, s->t + (double)(i + 1) * dts);
-    if (dem_step(&s->dem, &s->solid, s->walls_now, dts, &f) != CORE_OK) {
-      fail->step = s->step;
-      fail->time = s->t + (double)i * dts;
-      fail->id = f.id;
-      snprintf(fail->cause, sizeof fail->cause, "grain: %s", f.cause);
-      return CORE_ERR_UNSTABLE;
+    int rc = dem_step(&s->dem, &s->solid, s->walls_now, dts, &f) != CORE_OK
+                 ? sim_grain_fail(s, fail, f.id, f.field, f.cause)
+                 : sim_grains_check(s, fail);
+    if (rc) {
+      fail->time = s->t + (double)(i + 1) * dts; /* the sub-step's end, where its state is */
+      return rc;
     }
   }
   return CORE_OK;

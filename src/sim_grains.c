@@ -208,22 +208,39 @@ void sim_grains_free(struct sim *s) {
   s->dem_par.grain = s->dem_par.wall = NULL;
 }
 
-static int grain_fail(struct sim *s, struct sim_failure *fail, const struct dem_fault *f) {
-  fail->step = s->step;
-  fail->time = s->t;
-  fail->id = f->id;
-  snprintf(fail->cause, sizeof fail->cause, "grain: %s", f->cause);
-  return CORE_ERR_UNSTABLE;
+/* Index of the owned grain with this id, or -1: a scan, only when a run fails
+ * (the store is re-sorted at every list rebuild). */
+static long grain_index(const struct part_solid *p, int64_t id) {
+  for (size_t i = 0; i < p->n_local; i++)
+    if (p->id[i] == id) return (long)i;
+  return -1;
+}
+
+int sim_grain_fail(struct sim *s, struct sim_failure *fail, int64_t id, const char *field, const char *cause) {
+  const struct part_solid *p = &s->solid;
+  const long i = id >= 0 ? grain_index(p, id) : -1;
+  const double pos[3] = {i >= 0 ? p->x[i] : NAN, i >= 0 ? p->y[i] : NAN, i >= 0 ? p->z[i] : NAN};
+  return sim_fail(s, fail, SIM_PHASE_GRAIN, id, field, i >= 0 ? pos : NULL, cause);
+}
+
+int sim_grains_check(struct sim *s, struct sim_failure *fail) {
+  const double bound = s->cfg->grains.max_overlap;
+  /* dem_forces keeps the largest overlap of its evaluation: no extra pass */
+  if (!(s->dem.max_overlap > bound)) return CORE_OK;
+  char why[256];
+  snprintf(why, sizeof why, "a contact overlaps %.4g of the smaller radius, more than grains.max_overlap = %g",
+           s->dem.max_overlap, bound);
+  return sim_grain_fail(s, fail, s->dem.max_overlap_id, "overlap", why);
 }
 
 int sim_grains_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
   const double dt = fmin(s->dt, dt_cap);
   struct dem_fault f;
   sim_walls_at(s, s->t + dt);
-  if (dem_step(&s->dem, &s->solid, s->walls_now, dt, &f) != CORE_OK) return grain_fail(s, fail, &f);
+  if (dem_step(&s->dem, &s->solid, s->walls_now, dt, &f) != CORE_OK) return sim_grain_fail(s, fail, f.id, f.field, f.cause);
   s->t += dt;
   s->step++;
-  return CORE_OK;
+  return sim_grains_check(s, fail);
 }
 
 /* Largest speed of the owned grains [m/s]: a bed is at rest when every grain
@@ -242,10 +259,13 @@ int sim_grains_settle(struct sim *s, struct core_err *err) {
   /* the speed is checked every few steps: its sum costs as much as a step */
   const int64_t check_every = 50;
   while (s->t < tc->settle * (1.0 - 1e-12)) {
-    if (sim_grains_step(s, tc->settle - s->t, &fail) != CORE_OK)
+    if (sim_grains_step(s, tc->settle - s->t, &fail) != CORE_OK) {
+      char what[1024];
+      sim_failure_describe(&fail, what, sizeof what);
       return core_fail(err, CORE_ERR_UNSTABLE,
-                       "%s: time.settle: the settling stage went unstable at t = %.6g s (grain %lld: %s)",
-                       s->cfg->path, fail.time, (long long)fail.id, fail.cause);
+                       "%s: time.settle: the settling stage went unstable at step %lld, t = %.6g s (%s)",
+                       s->cfg->path, (long long)fail.step, fail.time, what);
+    }
     if (s->step % check_every) continue;
     const double v = max_speed(&s->solid);
     if (v > tc->settle_speed) moved = 1;

@@ -360,10 +360,15 @@ int sim_run(struct sim *s, const char *outdir, const struct sim_observer *obs, s
     const double cap = fmin(next_out, end) - s->t;
     rc = sim_step(s, cap, fail);
     if (rc) {
-      run_log(&o, "UNSTABLE at step %lld, t = %.9g s, particle %lld: %s", (long long)fail->step, fail->time,
-              (long long)fail->id, fail->cause);
+      char what[1024];
+      sim_failure_describe(fail, what, sizeof what);
+      run_log(&o, "UNSTABLE at step %lld, t = %.9g s, %s", (long long)fail->step, fail->time, what);
       struct core_err werr;
       if (write_output(s, &o, &werr)) run_log(&o, "could not write the last state: %s", werr.msg);
+      if (sim_crash_write(s, fail, o.dir, o.comment, fail->crash, sizeof fail->crash, &werr))
+        run_log(&o, "could not write the crash neighbourhood: %s", werr.msg);
+      else
+        run_log(&o, "the neighbourhood of the failure (within %.3g m) is in %s", sim_crash_radius(s), fail->crash);
       break;
     }
     sim_avg_sample(&o.avg, s);
