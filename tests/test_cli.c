@@ -135,7 +135,8 @@ Test(cli, unstable_run_exits_3_with_the_last_state) {
   cr_assert(strstr(out, "demsph: run went unstable at step ") != NULL, "%s", out);
   cr_assert(strstr(out, "particle id ") != NULL, "%s", out);
   cr_assert(strstr(out, "crossed a wall") != NULL || strstr(out, "non-finite") != NULL ||
-                strstr(out, "left the domain") != NULL || strstr(out, "time step collapsed") != NULL,
+                strstr(out, "left the domain") != NULL || strstr(out, "time step collapsed") != NULL ||
+                strstr(out, "field density") != NULL,
             "%s", out);
   snprintf(path, sizeof path, "%s/run/fluid_000001.vtp", dir);
   cr_assert(exists(path), "the last state must be written (%s)", path);

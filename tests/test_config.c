@@ -42,7 +42,8 @@ Test(config_errors, unknown_key) {
                                        "density, viscosity, dx, h_factor, kernel, sound_speed, "
                                        "sound_speed_factor, eos_gamma, density_method, delta, "
                                        "artificial_viscosity, wall_shear, pressure_floor, "
-                                       "wall_guard, hydrostatic_init, gamma_grid_dx, regions)");
+                                       "wall_guard, hydrostatic_init, gamma_grid_dx, density_ratio_min, "
+                                       "density_ratio_max, regions)");
 }
 
 Test(config_errors, wrong_type) {
@@ -501,6 +502,18 @@ Test(config_set, bad_value) {
 Test(config_set, bad_value_after_good_one) {
   const char *sets[] = {"time.end=1", "time.end=abc"};
   expect_error_sets(GOOD("minimal.yaml"), sets, 2, "--set time.end=abc: expected a number, got 'abc'");
+}
+
+/* The run-failure bounds (docs/case-format.md, Run failures): defaults and ranges. */
+Test(config_set, failure_bounds) {
+  struct config_case c;
+  load_ok(GOOD("minimal.yaml"), NULL, 0, &c);
+  cr_assert_eq(c.fluid.density_ratio_min, 0.5);
+  cr_assert_eq(c.fluid.density_ratio_max, 2.0);
+  config_free(&c);
+  const char *lo[] = {"fluid.density_ratio_min=1"}, *hi[] = {"fluid.density_ratio_max=1"};
+  expect_error_sets(GOOD("minimal.yaml"), lo, 1, "--set fluid.density_ratio_min=1: must be in [0, 1), got 1");
+  expect_error_sets(GOOD("minimal.yaml"), hi, 1, "--set fluid.density_ratio_max=1: must be > 1, got 1");
 }
 
 Test(config_set, bad_value_below_the_key) {
