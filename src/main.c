@@ -312,6 +312,9 @@ static int cmd_run(const struct cli_args *a, struct config_case *c, struct sim *
   struct progress pr = {isatty(STDERR_FILENO), core_time(), c->output.log_interval, core_time()};
   struct sim_observer obs = {on_step, &pr, stderr};
   struct sim_failure fail;
+  memset(&fail, 0, sizeof fail); /* what is printed if a failure were reported without a step's */
+  fail.id = -1;
+  fail.x = fail.y = fail.z = NAN;
   rc = sim_run(s, outdir, &obs, &fail, &err);
   if (pr.tty) fputc('\n', stderr);
   if (rc == CORE_ERR_UNSTABLE) {

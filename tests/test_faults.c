@@ -253,3 +253,48 @@ Test(faults, fpe_does_not_trap_normal_runs) {
     rmtree(dir);
   }
 }
+
+/* The bound is on the intrinsic density n/ε: among grains the mixture's n
+ * is 0.94 ρ0 from the start (diagnostics' rho_min), the liquid's own
+ * density stays within 0.1 % of ρ0, and a floor of 0.99 ρ0 does not trip. */
+Test(faults, density_bound_is_on_the_intrinsic_density) {
+  char dir[64], out[8192], path[256];
+  tmpdir(dir, sizeof dir);
+  int rc = run_case(dir, SRC "/tests/cases/couple_box.yaml", "--set time.max_steps=20 --set fluid.density_ratio_min=0.99",
+                    out, sizeof out);
+  cr_assert_eq(rc, 0, "%s", out);
+  snprintf(path, sizeof path, "%s/run/diagnostics.csv", dir);
+  char *t = slurp(path, NULL);
+  double rho_min = NAN;
+  const char *row = strchr(t, '\n') + 1;
+  for (int k = 0, col = 0; row[k] && row[k] != '\n'; k++)
+    if (row[k] == ',' && ++col == 12) rho_min = strtod(row + k + 1, NULL);
+  cr_assert(rho_min < 960.0, "the mixture density must fall well below 0.99 rho0 here, got %g", rho_min);
+  free(t);
+  rmtree(dir);
+}
+
+/* The particle named and the crash file do not depend on the thread count. */
+Test(faults, failure_is_the_same_for_one_and_two_threads) {
+  char dir[64], out[2][8192], cmd[1024];
+  tmpdir(dir, sizeof dir);
+  struct failure_line f[2];
+  for (int t = 0; t < 2; t++) {
+    snprintf(cmd, sizeof cmd, "OMP_WAIT_POLICY=PASSIVE " DEMSPH_BINARY " run " UNSTABLE " -o %s/t%d --threads %d", dir,
+             t + 1, t + 1);
+    cr_assert_eq(run_cmd(cmd, out[t], sizeof out[t]), 3, "%s", out[t]);
+    parse_failure(out[t], &f[t]);
+  }
+  const char *a = strstr(out[0], "demsph: run went unstable"), *b = strstr(out[1], "demsph: run went unstable");
+  const size_t la = strcspn(a, "\n"), lb = strcspn(b, "\n");
+  cr_assert(la == lb && memcmp(a, b, la) == 0, "%.*s\n%.*s", (int)la, a, (int)lb, b);
+  char pa[256], pb[256];
+  snprintf(pa, sizeof pa, "%s/t1/%s", dir, f[0].crash);
+  snprintf(pb, sizeof pb, "%s/t2/%s", dir, f[1].crash);
+  size_t na, nb;
+  char *xa = slurp(pa, &na), *xb = slurp(pb, &nb);
+  cr_assert(na == nb && memcmp(xa, xb, na) == 0, "%s and %s differ", pa, pb);
+  free(xa);
+  free(xb);
+  rmtree(dir);
+}
