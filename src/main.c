@@ -272,7 +272,8 @@ static int fpe_enable(void) {
   sa.sa_sigaction = fpe_handler;
   sa.sa_flags = SA_SIGINFO;
   sigemptyset(&sa.sa_mask);
-  if (sigaction(SIGFPE, &sa, NULL) != 0) return fprintf(stderr, "demsph: --fpe: sigaction: %s\n", strerror(errno)), -1;
+  if (sigaction(SIGFPE, &sa, NULL) != 0)
+    return fprintf(stderr, "demsph: --fpe: sigaction: %s\n", strerror(errno)), -1;
   if (feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW) == -1)
     return fprintf(stderr, "demsph: --fpe: this machine cannot trap floating-point exceptions\n"), -1;
   return 0;

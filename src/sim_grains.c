@@ -237,7 +237,8 @@ int sim_grains_step(struct sim *s, double dt_cap, struct sim_failure *fail) {
   const double dt = fmin(s->dt, dt_cap);
   struct dem_fault f;
   sim_walls_at(s, s->t + dt);
-  if (dem_step(&s->dem, &s->solid, s->walls_now, dt, &f) != CORE_OK) return sim_grain_fail(s, fail, f.id, f.field, f.cause);
+  if (dem_step(&s->dem, &s->solid, s->walls_now, dt, &f) != CORE_OK)
+    return sim_grain_fail(s, fail, f.id, f.field, f.cause);
   s->t += dt;
   s->step++;
   return sim_grains_check(s, fail);

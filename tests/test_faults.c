@@ -260,8 +260,8 @@ Test(faults, fpe_does_not_trap_normal_runs) {
 Test(faults, density_bound_is_on_the_intrinsic_density) {
   char dir[64], out[8192], path[256];
   tmpdir(dir, sizeof dir);
-  int rc = run_case(dir, SRC "/tests/cases/couple_box.yaml", "--set time.max_steps=20 --set fluid.density_ratio_min=0.99",
-                    out, sizeof out);
+  int rc = run_case(dir, SRC "/tests/cases/couple_box.yaml",
+                    "--set time.max_steps=20 --set fluid.density_ratio_min=0.99", out, sizeof out);
   cr_assert_eq(rc, 0, "%s", out);
   snprintf(path, sizeof path, "%s/run/diagnostics.csv", dir);
   char *t = slurp(path, NULL);
