@@ -438,9 +438,10 @@ static void copy_path(char *dst, size_t cap, const char *src) {
   }
 }
 
-void io_pvd_init(struct io_pvd *p, const char *path) {
+void io_pvd_init(struct io_pvd *p, const char *path, const char *comment) {
   memset(p, 0, sizeof *p);
   copy_path(p->path, sizeof p->path, path);
+  if (comment) snprintf(p->comment, sizeof p->comment, "%s", comment);
 }
 
 static int pvd_write(const struct io_pvd *p, struct core_err *err) {
@@ -449,6 +450,7 @@ static int pvd_write(const struct io_pvd *p, struct core_err *err) {
   if (rc) return rc;
   FILE *fp = f.fp;
   fputs("<?xml version=\"1.0\"?>\n", fp);
+  if (p->comment[0]) put_comment(fp, p->comment);
   fprintf(fp, "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"%s\">\n", host_byte_order());
   fputs("  <Collection>\n", fp);
   for (size_t i = 0; i < p->n; i++) {

@@ -52,11 +52,12 @@ int io_write_vtp_surface(const char *path, size_t n_vert, const double *xyz, siz
 /* --- ParaView time series --- */
 struct io_pvd {
   char path[4096];
+  char comment[256];  /* XML comment at the top (version, case hash); may be empty */
   size_t n, cap;
   double *time;
   char (*file)[256]; /* file names relative to the .pvd's directory */
 };
-void io_pvd_init(struct io_pvd *p, const char *path);
+void io_pvd_init(struct io_pvd *p, const char *path, const char *comment);
 /* Adds an entry and rewrites the .pvd atomically. */
 int io_pvd_add(struct io_pvd *p, double time, const char *file, struct core_err *err);
 void io_pvd_free(struct io_pvd *p);

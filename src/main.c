@@ -325,7 +325,14 @@ static int write_used_case(const struct config_case *c, const char *outdir, stru
   char path[4200];
   snprintf(path, sizeof path, "%s/used_case.yaml", outdir);
   char *text = config_dump(c);
-  int rc = io_write_text(path, text, err);
+  /* a comment above the case: loading the file again ignores it, and the case
+   * hash is that of the text below it */
+  const size_t len = strlen(text) + 256;
+  char *file = core_alloc(len);
+  snprintf(file, len, "# written by demsph %s (git %s); case hash %016llx\n%s", DEMSPH_VERSION, DEMSPH_GIT_HASH,
+           (unsigned long long)c->hash, text);
+  int rc = io_write_text(path, file, err);
+  free(file);
   free(text);
   return rc;
 }

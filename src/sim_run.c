@@ -252,9 +252,9 @@ static int open_outputs(const struct sim *s, struct run_out *o, const char *outd
   o->log_file = fopen(path, resumed ? "a" : "w"); /* a resumed run goes on with its log */
   if (!o->log_file) return core_fail(err, CORE_ERR_IO, "%s: cannot write", path);
   path_join(path, sizeof path, outdir, "fluid.pvd");
-  io_pvd_init(&o->pvd, path);
+  io_pvd_init(&o->pvd, path, o->comment);
   path_join(path, sizeof path, outdir, "solid.pvd");
-  io_pvd_init(&o->solid_pvd, path);
+  io_pvd_init(&o->solid_pvd, path, o->comment);
   path_join(path, sizeof path, outdir, "diagnostics.csv");
   char header[8192];
   size_t len = (size_t)snprintf(header, sizeof header, "# %s\n%s", o->comment,

@@ -2,6 +2,7 @@
  * CSV, atomic commit/abort and error messages. */
 #define _POSIX_C_SOURCE 200809L
 #include <criterion/criterion.h>
+#include <xxhash.h>
 
 #include "files.h"
 
@@ -420,7 +421,7 @@ Test(io, vtp_surface) {
 Test(io, pvd_three_entries) {
   struct io_pvd p;
   const char *path = in_tmp("series.pvd");
-  io_pvd_init(&p, path);
+  io_pvd_init(&p, path, "demsph test -- case x");
   struct core_err err = {{0}};
   cr_assert_eq(io_pvd_add(&p, 0.0, "fluid_000000.vtp", &err), CORE_OK, "%s", err.msg);
   cr_assert_eq(io_pvd_add(&p, 0.0125, "fluid_000001.vtp", &err), CORE_OK, "%s", err.msg);
@@ -428,6 +429,7 @@ Test(io, pvd_three_entries) {
   cr_assert_eq(p.n, 3);
   char *buf = slurp(path, NULL);
   cr_assert_not_null(strstr(buf, "type=\"Collection\""));
+  cr_assert_not_null(strstr(buf, "<!-- demsph test -~ case x -->"), "the provenance comment, without '--': %s", buf);
   const char *want[] = {
       "<DataSet timestep=\"0\" group=\"\" part=\"0\" file=\"fluid_000000.vtp\"/>",
       "<DataSet timestep=\"0.0125\" group=\"\" part=\"0\" file=\"fluid_000001.vtp\"/>",
@@ -553,7 +555,7 @@ Test(io, missing_directory_fails) {
   memset(&err, 0, sizeof err);
   snprintf(path, sizeof path, "%s/nodir/s.pvd", tmpdir);
   struct io_pvd p;
-  io_pvd_init(&p, path);
+  io_pvd_init(&p, path, NULL);
   cr_assert_eq(io_pvd_add(&p, 0.0, "a.vtp", &err), CORE_ERR_IO);
   cr_assert_not_null(strstr(err.msg, path), "%s", err.msg);
   io_pvd_free(&p);
@@ -592,4 +594,24 @@ Test(io, mkdir_p) {
   snprintf(path, sizeof path, "%s/a/b/c/f.txt/sub", tmpdir);
   cr_assert_eq(io_mkdir_p(path, &err), CORE_ERR_IO);
   cr_assert_not_null(strstr(err.msg, path), "%s", err.msg);
+}
+
+/* --- manifest ----------------------------------------------------------- */
+
+/* Each named file that exists gets its size and xxh64 (the library's own
+ * one-shot hash as reference); a missing one is left out. */
+Test(io, manifest_lists_sizes_and_checksums) {
+  struct core_err err = {{0}};
+  const char *text[2] = {"step,time\n0,0\n", "a longer file\nwith two lines\n"};
+  const char *names[3] = {"m_a.csv", "m_missing.csv", "m_b.txt"};
+  cr_assert_eq(io_write_text(in_tmp("m_a.csv"), text[0], &err), CORE_OK, "%s", err.msg);
+  cr_assert_eq(io_write_text(in_tmp("m_b.txt"), text[1], &err), CORE_OK, "%s", err.msg);
+  cr_assert_eq(io_manifest_write(tmpdir, names, 3, "demsph test", &err), CORE_OK, "%s", err.msg);
+  char *buf = slurp(in_tmp("manifest.csv"), NULL);
+  char want[256];
+  snprintf(want, sizeof want, "# demsph test\nfile,bytes,xxh64\nm_a.csv,%zu,%016llx\nm_b.txt,%zu,%016llx\n",
+           strlen(text[0]), (unsigned long long)XXH64(text[0], strlen(text[0]), 0), strlen(text[1]),
+           (unsigned long long)XXH64(text[1], strlen(text[1]), 0));
+  cr_assert_str_eq(buf, want);
+  free(buf);
 }

@@ -369,3 +369,64 @@ Test(restart, damaged_or_foreign_checkpoints_are_refused, .timeout = 600) {
   cr_assert(strstr(out, "no checkpoint") != NULL, "%s", out);
   remove_tree(dir);
 }
+
+/* The schedule: every_steps with keep = 3 leaves the newest three; every
+ * output file names the code version and the case hash; manifest.csv holds
+ * the true size and checksum of every file it lists. */
+Test(restart, schedule_keep_provenance_and_manifest, .timeout = 600) {
+  char dir[64], sub[128], out[8192], path[512];
+  tmpdir(dir, sizeof dir);
+  snprintf(sub, sizeof sub, "%s/run", dir);
+  cr_assert_eq(run_case(sub, 1, "--set time.max_steps=10 --set checkpoint.every_steps=2 --set checkpoint.keep=3", out,
+                        sizeof out),
+               0, "%s", out);
+  static const char *const kept[] = {"checkpoint_000000006.ckpt", "checkpoint_000000008.ckpt",
+                                     "checkpoint_000000010.ckpt"};
+  for (int i = 0; i < 3; i++) {
+    snprintf(path, sizeof path, "%s/%s", sub, kept[i]);
+    struct stat st;
+    cr_assert_eq(stat(path, &st), 0, "%s missing", kept[i]);
+  }
+  cr_assert_eq(count_matching(sub, ".ckpt"), 3);
+  /* provenance: the version and the case hash in every kind of output */
+  snprintf(path, sizeof path, "%s/run.log", sub);
+  FILE *f = fopen(path, "r");
+  char line[1024], hash[32] = "";
+  while (fgets(line, sizeof line, f))
+    if (sscanf(line, "case restart (%*[^)]), hash %16s", hash) == 1) break;
+  fclose(f);
+  cr_assert_eq(strlen(hash), 16, "run.log names the case hash");
+  static const char *const outputs[] = {"diagnostics.csv", "fluid.pvd", "solid.pvd", "fluid_000000.vtp",
+                                        "solid_000000.vtp", "walls.vtp", "used_case.yaml", "manifest.csv",
+                                        "avg_drum.csv", "run.log"};
+  for (size_t i = 0; i < sizeof outputs / sizeof outputs[0]; i++) {
+    snprintf(path, sizeof path, "%s/%s", sub, outputs[i]);
+    f = fopen(path, "rb");
+    cr_assert_not_null(f, "%s", outputs[i]);
+    char head[2048] = {0};
+    size_t n = fread(head, 1, sizeof head - 1, f);
+    head[n] = '\0';
+    fclose(f);
+    cr_assert(strstr(head, "demsph 0.") != NULL && strstr(head, hash) != NULL,
+              "%s does not name the version and case hash %s in its first bytes", outputs[i], hash);
+  }
+  /* the manifest: every row's size and xxh64 are the file's */
+  snprintf(path, sizeof path, "%s/manifest.csv", sub);
+  f = fopen(path, "r");
+  int rows = 0;
+  while (fgets(line, sizeof line, f)) {
+    char name[256];
+    unsigned long long bytes, sum;
+    if (sscanf(line, "%255[^,],%llu,%llx", name, &bytes, &sum) != 3) continue;
+    char file[512];
+    snprintf(file, sizeof file, "%s/%s", sub, name);
+    uint64_t h, b;
+    struct core_err err;
+    cr_assert_eq(io_file_hash(file, &h, &b, &err), 0, "%s", err.msg);
+    cr_assert(h == sum && b == bytes, "manifest row of %s does not match the file", name);
+    rows++;
+  }
+  fclose(f);
+  cr_assert_geq(rows, 10);
+  remove_tree(dir);
+}
