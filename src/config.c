@@ -138,6 +138,7 @@ void config_free(struct config_case *c) {
   free(c->grains.materials);
   free(c->wall_settle_only);
   free(c->wall_motion);
+  free(c->wall_contact);
   free(c->wall_place);
   free(c->fluid.region_place);
   free(c->fluid.region_velocity);
@@ -153,4 +154,5 @@ void config_free(struct config_case *c) {
   c->grains.n_materials = 0;
   c->wall_settle_only = NULL;
   c->wall_motion = NULL;
+  c->wall_contact = NULL;
 }

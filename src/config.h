@@ -95,6 +95,16 @@ struct config_contact {
   double stiffness_ratio;  /* k_t / k_n; default 2/7, > 0 */
 };
 
+/* A wall's own contact constants (`contact:` on a walls item): each key given
+ * replaces, for this wall, that value of every material's `wall:` (a smooth
+ * end cap beside a rough drum). */
+#define CONFIG_CONTACT_KEYS 5
+struct config_wall_contact {
+  int present;
+  int given[CONFIG_CONTACT_KEYS]; /* per row of the contact section, in its order */
+  struct config_contact v;
+};
+
 struct config_material {
   char name[CONFIG_NAME_LEN];
   double density;          /* [kg/m^3]; required, > 0 */
@@ -239,6 +249,7 @@ struct config_case {
   struct config_placement *wall_place; /* one per node of `walls` */
   int *wall_settle_only;       /* per wall: 1 = exists only during the settling stage (a gate) */
   struct config_motion *wall_motion; /* per wall (also set on `walls` as geom motions) */
+  struct config_wall_contact *wall_contact; /* per wall */
   struct config_fluid fluid;
   struct config_grains grains;
   struct config_coupling coupling;

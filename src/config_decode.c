@@ -640,6 +640,18 @@ static int decode_wall(struct config_ctx *ctx, int id, int index, void *arg) {
     config_path_pop(ctx, saved);
     if (status != CORE_OK) return status;
   }
+  struct config_wall_contact contact;
+  memset(&contact, 0, sizeof contact);
+  int contact_id = lookup(ctx, id, "contact");
+  if (contact_id) {
+    size_t saved = config_path_push(ctx, "contact");
+    status = decode_section(ctx, contact_id, &config_contact_section, &contact.v);
+    for (int i = 0; i < CONFIG_CONTACT_KEYS; i++)
+      contact.given[i] = lookup(ctx, contact_id, config_contact_section.field[i].key) != 0;
+    contact.present = 1;
+    config_path_pop(ctx, saved);
+    if (status != CORE_OK) return status;
+  }
   struct shape_sink sink = {&c->walls, &c->wall_place, 0};
   int root = 0;
   size_t saved = config_path_push(ctx, "shape");
@@ -651,6 +663,8 @@ static int decode_wall(struct config_ctx *ctx, int id, int index, void *arg) {
   c->wall_settle_only[obj] = stage;
   c->wall_motion = core_realloc(c->wall_motion, (size_t)c->walls.n_obj * sizeof *c->wall_motion);
   c->wall_motion[obj] = motion;
+  c->wall_contact = core_realloc(c->wall_contact, (size_t)c->walls.n_obj * sizeof *c->wall_contact);
+  c->wall_contact[obj] = contact;
   if (motion.present) {
     const struct geom_motion m = {
         .moving = 1,

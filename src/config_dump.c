@@ -198,6 +198,17 @@ static void put_walls(struct out *o, const struct config_case *c) {
       put(o, "\n");
       put_rows(o, &config_motion_section, &c->wall_motion[w], 6, NULL);
     }
+    if (c->wall_contact && c->wall_contact[w].present) { /* only the keys given: the rest stay the materials' */
+      start_key(o, 4, &item, "contact");
+      put(o, "\n");
+      for (int i = 0; i < CONFIG_CONTACT_KEYS; i++) {
+        if (!c->wall_contact[w].given[i]) continue;
+        start_key(o, 6, NULL, config_contact_section.field[i].key);
+        put(o, " ");
+        put_value(o, &config_contact_section.field[i], &c->wall_contact[w].v);
+        put(o, "\n");
+      }
+    }
   }
 }
 

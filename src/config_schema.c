@@ -124,7 +124,7 @@ static const struct config_field domain_rows[] = {
     CUSTOM("periodic", 0),
 };
 static const struct config_field wall_rows[] = {CUSTOM("name", 0), CUSTOM("shape", 1), CUSTOM("stage", 0),
-                                                CUSTOM("motion", 0)};
+                                                CUSTOM("motion", 0), CUSTOM("contact", 0)};
 #define MO struct config_motion
 static const struct config_field motion_rows[] = {
     VEC3("centre", MO, centre, 0),
@@ -171,6 +171,7 @@ static const struct config_field contact_rows[] = {
     NUM("stiffness_ratio", C, stiffness_ratio, 0, 2.0 / 7.0, BOUND_OPEN, 0, INF, BOUND_NONE),
 };
 #undef C
+_Static_assert(sizeof contact_rows / sizeof contact_rows[0] == CONFIG_CONTACT_KEYS, "config_wall_contact.given");
 #define R struct config_grain_region
 static const struct config_field grain_region_rows[] = {
     CUSTOM("shape", 1),

@@ -41,6 +41,22 @@ static struct config_contact mix(const struct config_contact *a, const struct co
   return m;
 }
 
+/* A material's constants against wall w: its `wall:` values, with the keys the
+ * wall's own `contact:` gives put in their place. */
+static struct config_contact wall_contact(const struct config_case *cfg, int w, const struct config_contact *mat) {
+  struct config_contact c = *mat;
+  const struct config_wall_contact *wc = cfg->wall_contact ? &cfg->wall_contact[w] : NULL;
+  if (!wc || !wc->present) return c;
+  /* in the order of the contact rows (config_schema.c) */
+  const double *from[CONFIG_CONTACT_KEYS] = {&wc->v.restitution, &wc->v.friction, &wc->v.rolling_friction,
+                                             &wc->v.stiffness, &wc->v.stiffness_ratio};
+  double *to[CONFIG_CONTACT_KEYS] = {&c.restitution, &c.friction, &c.rolling_friction, &c.stiffness,
+                                     &c.stiffness_ratio};
+  for (int i = 0; i < CONFIG_CONTACT_KEYS; i++)
+    if (wc->given[i]) *to[i] = *from[i];
+  return c;
+}
+
 static void set_dem_params(struct sim *s) {
   const struct config_case *cfg = s->cfg;
   const struct config_grains *g = &cfg->grains;
@@ -58,7 +74,10 @@ static void set_dem_params(struct sim *s) {
       struct config_contact c = a == b ? ma->grain : mix(&ma->grain, &mb->grain);
       par->grain[a * par->n_mat + b] = pair_of(&c, ma, mb);
     }
-    for (int w = 0; w < par->n_wall; w++) par->wall[a * par->n_wall + w] = pair_of(&ma->wall, ma, ma);
+    for (int w = 0; w < par->n_wall; w++) {
+      const struct config_contact c = wall_contact(cfg, w, &ma->wall);
+      par->wall[a * par->n_wall + w] = pair_of(&c, ma, ma);
+    }
   }
   memcpy(par->gravity, cfg->gravity, sizeof par->gravity);
   memcpy(par->periodic, cfg->periodic, sizeof par->periodic);

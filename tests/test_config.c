@@ -9,6 +9,7 @@
 #include <xxhash.h>
 
 #include "config.h"
+#include "sim.h"
 
 #define BAD(name) DEMSPH_SOURCE_DIR "/tests/data/bad/" name
 #define GOOD(name) DEMSPH_SOURCE_DIR "/tests/data/good/" name
@@ -394,6 +395,28 @@ Test(config_motion, decoded_into_the_walls) {
   cr_assert_float_eq(c.walls.motion[1].end, 0.4, 0.0);
   cr_assert_not(geom_motion_one_body(&c.walls));
   config_free(&c);
+}
+
+/* A wall's own `contact:` replaces the keys it gives, for that wall only; the
+ * other keys and walls keep the material's `wall:` values (which default to
+ * its grain values). */
+Test(config_wall_contact, replaces_the_given_keys_for_that_wall) {
+  struct config_case c;
+  load_ok(GOOD("moving_walls.yaml"), NULL, 0, &c);
+  cr_assert(!c.wall_contact[0].present && c.wall_contact[1].present);
+  struct sim s;
+  struct core_err err;
+  cr_assert_eq(sim_setup(&s, &c, &err), CORE_OK, "%s", err.msg);
+  const struct dem_pair *drum = &s.dem_par.wall[0], *lid = &s.dem_par.wall[1];
+  cr_assert_float_eq(drum->friction, 0.8, 0.0);  /* the material's wall value */
+  cr_assert_float_eq(drum->rolling, 0.05, 0.0);  /* its grain value, by default */
+  cr_assert_float_eq(lid->friction, 0.1, 0.0);   /* the lid's own */
+  cr_assert_float_eq(lid->rolling, 0.0, 0.0);
+  cr_assert_float_eq(lid->kn, drum->kn, 0.0);    /* a key the lid does not give */
+  sim_free(&s);
+  config_free(&c);
+  static const char *const bad[] = {"walls.1.contact.friction=-1"};
+  expect_error_sets(GOOD("moving_walls.yaml"), bad, 1, "--set walls.1.contact.friction=-1: must be >= 0, got -1");
 }
 
 Test(config_motion, errors) {
