@@ -637,6 +637,11 @@ static int start_fresh(struct sim *s, struct run_out *o, struct core_err *err) {
   rc = write_output(s, o, err);
   sim_avg_sample(&o->avg, s); /* a window that opens at 0 starts with the initial state */
   o->next_out = o->interval;
+  /* the settled state is worth keeping: a run (or a study of several) can
+   * start from it again without settling */
+  const struct config_time *tc = &s->cfg->time;
+  if (!rc && (tc->settle > 0.0 || (s->coupled && tc->settle_liquid > 0.0)))
+    rc = write_checkpoint(s, o, "checkpoint", err);
   return rc;
 }
 

@@ -213,7 +213,7 @@ Test(restart, sigterm_stops_with_143_and_a_valid_checkpoint, .timeout = 600) {
   tmpdir(dir, sizeof dir);
   snprintf(sub, sizeof sub, "%s/run", dir);
   unsigned seed = (unsigned)time(NULL);
-  /* no scheduled checkpoints: the one found is the signal's */
+  /* no scheduled checkpoints: besides the settled state's, the one found is the signal's */
   pid_t pid = start_run(sub, "--set checkpoint.every_steps=0 --set checkpoint.every_seconds=0");
   wait_for_steps(sub, pid);
   random_pause(&seed);
@@ -221,7 +221,9 @@ Test(restart, sigterm_stops_with_143_and_a_valid_checkpoint, .timeout = 600) {
   int st;
   cr_assert_eq(waitpid(pid, &st, 0), pid);
   cr_assert(WIFEXITED(st) && WEXITSTATUS(st) == 143, "exit status %d", WIFEXITED(st) ? WEXITSTATUS(st) : -1);
-  cr_assert_eq(count_matching(sub, ".ckpt"), 1);
+  /* the settled state's checkpoint (step 0) and the signal's */
+  cr_assert_eq(count_matching(sub, ".ckpt"), 2);
+  cr_assert_eq(count_matching(sub, "checkpoint_000000000.ckpt"), 1);
   cr_assert_eq(count_matching(sub, ".tmp."), 0, "a partial file was left behind");
   cr_assert_eq(count_matching(sub, "manifest.csv"), 1);
   snprintf(extra, sizeof extra, "%s/stderr.txt", sub);
@@ -232,7 +234,7 @@ Test(restart, sigterm_stops_with_143_and_a_valid_checkpoint, .timeout = 600) {
   cr_assert(strstr(out, "--resume") != NULL, "%s", out);
   char path[256];
   snprintf(path, sizeof path, "%s", sub);
-  snprintf(extra, sizeof extra, DEMSPH_BINARY " inspect $(ls %s/checkpoint_*.ckpt)", path);
+  snprintf(extra, sizeof extra, DEMSPH_BINARY " inspect $(ls %s/checkpoint_*.ckpt | tail -n 1)", path);
   cr_assert_eq(run_cmd(extra, out, sizeof out), 0, "%s", out);
   cr_assert(strstr(out, "intact") != NULL, "%s", out);
   /* and it goes on from there */
