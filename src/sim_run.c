@@ -645,9 +645,24 @@ static int start_fresh(struct sim *s, struct run_out *o, struct core_err *err) {
   return rc;
 }
 
+/* Checkpoints of dir past `step`: a future this resumed run replaces (they
+ * would be the same again if intact; a damaged one must not stay newest). */
+static void drop_later_checkpoints(struct run_out *o, long long step) {
+  long long *steps;
+  const int n = list_checkpoints(o->dir, &steps);
+  for (int i = 0; i < n; i++) {
+    if (steps[i] <= step) continue;
+    char path[4200];
+    ckpt_path(path, sizeof path, o->dir, steps[i]);
+    if (remove(path) == 0) run_log(o, "removed %s: past the step this run resumes from", strrchr(path, '/') + 1);
+  }
+  free(steps);
+}
+
 static int start_resumed(struct sim *s, struct run_out *o, struct io_ckpt_reader *r, struct core_err *err) {
   run_log(o, "resumed from %s: step %lld, t = %.9g s (written by demsph %s)", r->path, (long long)r->info.step,
           r->info.time, r->info.code_version);
+  drop_later_checkpoints(o, (long long)r->info.step);
   log_header(s, o);
   return get_run(o, r, s->t, err);
 }
