@@ -44,7 +44,9 @@ def run_case(demsph, case, out, omega, turns, extra=(), run=True):
     end = turns * period
     if not run:
         return end
-    sets = [f"walls.0.motion.angular_velocity={omega!r}", f"time.end={end!r}",
+    # the drum's mantle and its end walls turn together
+    sets = [f"walls.0.motion.angular_velocity={omega!r}", f"walls.1.motion.angular_velocity={omega!r}",
+            f"time.end={end!r}",
             f"probes.0.average.start={end / 2!r}", f"probes.0.average.end={end!r}",
             f"output.interval={period / 20!r}"] + list(extra)
     cmd = [demsph, "run", case, "-o", out] + [a for s in sets for a in ("--set", s)]
@@ -61,13 +63,15 @@ def summary(out):
     return dict(zip(rows[0], rows[1]))
 
 
-def torque_stats(out, column, start):
-    """Mean, std and the two half-window means of a diagnostics column after `start`."""
+def torque_stats(out, columns, start):
+    """Mean, std and the two half-window means after `start` of the sum of the diagnostics
+    columns present (the drum's mantle and its end walls turn as one body)."""
     with open(os.path.join(out, "diagnostics.csv"), newline="") as f:
         rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
-    if not rows or column not in rows[0]:
+    cols = [c for c in columns if rows and c in rows[0]]
+    if not cols:
         return None
-    vals = [float(r[column]) for r in rows if float(r["time"]) >= start]
+    vals = [sum(float(r[c]) for c in cols) for r in rows if float(r["time"]) >= start]
     if len(vals) < 4:
         return None
     n = len(vals)
@@ -114,8 +118,9 @@ def main():
         angle, act, usurf = float(s["angle_deg"]), float(s["active_layer"]) * 1e3, float(s["surface_velocity"])
         table[label] = (angle, act, usurf)
         parts = []
-        for col, who in (("wall_drum_ty", "grains"), ("wall_drum_liquid_ty", "liquid")):
-            st = torque_stats(out, col, start)
+        for cols, who in ((("wall_drum_ty", "wall_ends_ty"), "grains"),
+                          (("wall_drum_liquid_ty", "wall_ends_liquid_ty"), "liquid")):
+            st = torque_stats(out, cols, start)
             if st:
                 parts.append(f"{who} {st[0]:+.3e} ± {st[1]:.1e} (halves {st[2]:+.3e}, {st[3]:+.3e})")
         print(f"{label:<14} {angle:9.2f} {act:9.2f} {usurf:9.4f}   " + "; ".join(parts))
