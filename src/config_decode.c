@@ -208,6 +208,8 @@ static int fail_missing(struct config_ctx *ctx, int map, const char *key) {
 /* --- table-driven sections --- */
 
 static void set_default(const struct config_field *f, void *base) {
+  /* all-custom sections (walls) pass no struct: NULL + 0 is undefined in C */
+  if (f->type == FIELD_CUSTOM) return;
   char *p = (char *)base + f->offset;
   switch (f->type) {
   case FIELD_NUM: *(double *)p = f->def; break;
@@ -262,6 +264,7 @@ static int decode_front(struct config_ctx *ctx, int id, const struct config_fiel
 }
 
 static int decode_field(struct config_ctx *ctx, int id, const struct config_field *f, void *base) {
+  if (f->type == FIELD_CUSTOM) return CORE_OK; /* base may be NULL (set_default) */
   char *p = (char *)base + f->offset;
   int status = CORE_OK;
   switch (f->type) {
