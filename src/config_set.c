@@ -15,7 +15,8 @@ static int node_count(const yaml_document_t *doc) {
   return (int)(doc->nodes.top - doc->nodes.start);
 }
 
-/* libyaml returns 0 only when out of memory. */
+/* libyaml returns 0 when out of memory or for text that is not UTF-8, which
+ * apply_one refuses before anything is added. */
 static int checked(int id) {
   CORE_ASSERT(id > 0);
   return id;
@@ -166,6 +167,26 @@ static int place_value(yaml_document_t *doc, char *key, int value, const char *s
   return CORE_OK;
 }
 
+/* Well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, at most
+ * U+10FFFF): libyaml refuses anything else as a key, and the command line
+ * can carry any bytes. */
+static int valid_utf8(const unsigned char *s) {
+  while (*s) {
+    const unsigned c = *s;
+    const int n = c < 0x80 ? 0 : (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xe ? 2 : (c >> 3) == 0x1e ? 3 : -1;
+    if (n < 0) return 0;
+    unsigned long v = n == 0 ? c : c & (0x3fu >> n);
+    for (int i = 1; i <= n; i++) {
+      if ((s[i] & 0xc0) != 0x80) return 0; /* also stops at the NUL */
+      v = (v << 6) | (s[i] & 0x3fu);
+    }
+    static const unsigned long least[4] = {0, 0x80, 0x800, 0x10000};
+    if (v < least[n] || v > 0x10ffff || (v >= 0xd800 && v <= 0xdfff)) return 0;
+    s += n + 1;
+  }
+  return 1;
+}
+
 /* "a.b.c": non-empty components separated by single dots. */
 static int valid_key_path(const char *key) {
   if (!*key || key[0] == '.' || key[strlen(key) - 1] == '.') return 0;
@@ -174,6 +195,8 @@ static int valid_key_path(const char *key) {
 
 static int apply_one(yaml_document_t *doc, const char *spec, struct config_origin *o,
                      struct core_err *err) {
+  if (!valid_utf8((const unsigned char *)spec))
+    return core_fail(err, CORE_ERR_INPUT, "--set %s: not valid UTF-8", spec);
   const char *eq = strchr(spec, '=');
   if (!eq) return core_fail(err, CORE_ERR_INPUT, "--set %s: expected key.path=value", spec);
   char *key = strndup(spec, (size_t)(eq - spec));

@@ -709,3 +709,21 @@ Test(config_mesh, errors) {
                     "%s:4:30: walls.0.shape.mesh.size: unknown key (expected one of: file, grid_dx, scale, xxh64)",
                     1);
 }
+
+/* --- inputs scripts/fuzz.sh found (tests/fuzz): each once crashed, leaked
+ * or misbehaved; now each is a clean refusal or a clean load --- */
+
+/* A --set whose key is not UTF-8 tripped an assertion: libyaml refuses such a
+ * scalar, which the loader took for out of memory. */
+Test(config_fuzz, set_key_not_utf8) {
+  const char *sets[] = {"fl\xf7uid.regions.0.shape=x"};
+  expect_error_sets(GOOD("minimal.yaml"), sets, 1, "--set fl\xf7uid.regions.0.shape=x: not valid UTF-8");
+  const char *overlong[] = {"fluid.\xc0\xae=1"}, *surrogate[] = {"\xed\xa0\x80=1"};
+  expect_error_sets(GOOD("minimal.yaml"), overlong, 1, "--set fluid.\xc0\xae=1: not valid UTF-8");
+  expect_error_sets(GOOD("minimal.yaml"), surrogate, 1, "--set \xed\xa0\x80=1: not valid UTF-8");
+  const char *fine[] = {"name=caf\xc3\xa9"};
+  struct config_case c;
+  load_ok(GOOD("minimal.yaml"), fine, 1, &c);
+  cr_expect_str_eq(c.name, "caf\xc3\xa9");
+  config_free(&c);
+}
