@@ -203,6 +203,11 @@ struct config_probe_analysis {
   double band;           /* fraction of the bed's chord, about its middle, that the surface fit uses; (0, 1], default 0.6 */
 };
 
+/* `run:` — what the run may use of the machine. */
+struct config_run {
+  double max_memory;   /* [bytes]; 0 = 80 % of physical memory (default); the memory estimate must fit */
+};
+
 struct config_probe {
   char name[CONFIG_NAME_LEN];
   enum config_probe_kind kind;
@@ -230,6 +235,7 @@ struct config_case {
   struct config_coupling coupling;
   struct config_time time;
   struct config_output output;
+  struct config_run run;
   struct config_probe *probes;
   int n_probes;
   uint64_t hash;               /* xxh64 of the resolved case (used_case.yaml text) */

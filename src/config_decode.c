@@ -1041,6 +1041,10 @@ static int decode_output(struct config_ctx *ctx, int id, void *arg) {
   return decode_section(ctx, id, &config_output_section, arg);
 }
 
+static int decode_run(struct config_ctx *ctx, int id, void *arg) {
+  return decode_section(ctx, id, &config_run_section, arg);
+}
+
 static int decode_name(struct config_ctx *ctx, int id, void *arg) {
   struct config_case *c = arg;
   return read_string(ctx, id, c->name, sizeof c->name);
@@ -1068,6 +1072,7 @@ int config_decode(struct config_ctx *ctx, struct config_case *c) {
       {"coupling", 0, decode_coupling, offsetof(struct config_case, coupling)},
       {"time", 1, decode_time, offsetof(struct config_case, time)},
       {"output", 1, decode_output, offsetof(struct config_case, output)},
+      {"run", 0, decode_run, offsetof(struct config_case, run)},
       {"probes", 0, decode_probes, 0},
   };
   yaml_node_t *root = yaml_document_get_root_node(ctx->doc);

@@ -291,6 +291,8 @@ char *config_dump(const struct config_case *c) {
   put_rows(&o, &config_time_section, &c->time, 2, NULL);
   put(&o, "output:\n");
   put_rows(&o, &config_output_section, &c->output, 2, NULL);
+  put(&o, "run:\n");
+  put_rows(&o, &config_run_section, &c->run, 2, NULL);
   put_probes(&o, c);
   return o.s;
 }

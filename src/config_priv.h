@@ -111,7 +111,7 @@ struct config_mesh_spec {
   double scale;    /* the file's coordinates times this give metres */
 };
 extern const struct config_section config_fluid_section, config_time_section,
-    config_output_section, config_domain_section, config_wall_section, config_region_section,
+    config_output_section, config_run_section, config_domain_section, config_wall_section, config_region_section,
     config_probe_section, config_rotate_section, config_grains_section, config_material_section,
     config_contact_section, config_grain_region_section, config_coupling_section,
     config_probe_grid_section, config_probe_line_section, config_probe_average_section,

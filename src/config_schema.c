@@ -26,7 +26,7 @@ _Static_assert(sizeof(enum config_probe_kind) == sizeof(int), "enum size");
 #define SECTION(rows) {rows, (int)(sizeof rows / sizeof rows[0])}
 
 const char *const config_top_keys[] = {"name", "gravity", "domain", "walls", "fluid", "grains",
-                                       "coupling", "time", "output", "probes", NULL};
+                                       "coupling", "time", "output", "run", "probes", NULL};
 const char *const config_shape_kinds[] = {"box",   "sphere", "cylinder",     "capsule",
                                           "plane", "mesh",   "union",        "intersection",
                                           "difference", NULL};
@@ -106,6 +106,9 @@ static const struct config_field output_rows[] = {
     NUM("log_interval", O, log_interval, 0, 10, BOUND_OPEN, 0, INF, BOUND_NONE),
 };
 #undef O
+static const struct config_field run_rows[] = {
+    NUM("max_memory", struct config_run, max_memory, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
+};
 
 static const struct config_field domain_rows[] = {
     VEC3("min", struct config_case, domain_lo, 1),
@@ -252,6 +255,7 @@ const struct config_section config_fluid_section = SECTION(fluid_rows);
 const struct config_section config_time_section = SECTION(time_rows);
 const struct config_section config_coupling_section = SECTION(coupling_rows);
 const struct config_section config_output_section = SECTION(output_rows);
+const struct config_section config_run_section = SECTION(run_rows);
 const struct config_section config_domain_section = SECTION(domain_rows);
 const struct config_section config_wall_section = SECTION(wall_rows);
 const struct config_section config_motion_section = SECTION(motion_rows);

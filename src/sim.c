@@ -1,6 +1,7 @@
 /* sim: set-up of the state from a case and the kick–drift–kick step. */
 #define _POSIX_C_SOURCE 200809L
 #include "sim.h"
+#include "sim_budget.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -345,6 +346,7 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
   geom_init(&s->walls_run);
   int rc = check_supported(cfg, err);
   if (!rc) rc = domain_bounds(cfg, s->domain_lo, s->domain_hi, err);
+  if (!rc) rc = sim_budget_check(cfg, s->domain_lo, s->domain_hi, err); /* before any allocation of its size */
   if (rc) return rc;
   s->has_fluid = cfg->fluid.present;
   s->has_grains = cfg->grains.present;

@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <criterion/criterion.h>
 
+#include "core.h"
 #include "files.h"
 #include <stdio.h>
 #include <stdlib.h>
@@ -143,12 +144,36 @@ Test(cli, unstable_run_exits_3_with_the_last_state) {
   cr_assert_eq(system(cmd), 0);
 }
 
-/* A case that would need absurd memory is refused before anything is
- * allocated, with the estimate (exit status 5). */
-Test(cli, absurd_resolution_is_refused_with_the_estimate) {
-  char out[4096];
-  int rc = run_cmd(DEMSPH_BINARY " check " SRC "/cases/dambreak-water.yaml --set fluid.dx=0.00002", out, sizeof out);
-  cr_assert_eq(rc, 5, "%s", out);
-  cr_assert(strstr(out, "fluid.dx: the case needs about ") != NULL, "%s", out);
-  cr_assert(strstr(out, "use a larger fluid.dx") != NULL, "%s", out);
+/* A case that would need absurd memory is refused by check and by run before
+ * anything is allocated or written, with the estimate and the key to change
+ * (exit status 5): an absurd Δx, grain count or γ grid, and a run.max_memory
+ * below what a sane case needs. */
+static void expect_refused(const char *command, const char *sets, const char *key, const char *part) {
+  char dir[64], out[4096], cmd[1024], sub[128];
+  tmpdir(dir, sizeof dir);
+  snprintf(sub, sizeof sub, "%s/out", dir);
+  snprintf(cmd, sizeof cmd, DEMSPH_BINARY " %s %s -o %s", command, sets, sub);
+  if (!strcmp(command, "check")) snprintf(cmd, sizeof cmd, DEMSPH_BINARY " check %s", sets);
+  const double t0 = core_time();
+  cr_assert_eq(run_cmd(cmd, out, sizeof out), 5, "%s: %s", cmd, out);
+  cr_expect(core_time() - t0 < 1.0, "the refusal must come before the set-up (%.2f s)", core_time() - t0);
+  cr_assert(strstr(out, key) != NULL, "the message must name %s: %s", key, out);
+  cr_assert(strstr(out, ": the case would need about ") != NULL, "%s", out);
+  cr_assert(strstr(out, part) != NULL, "%s", out);
+  cr_assert(!exists(sub), "a refused case must not create its output directory (%s)", cmd);
+  rmdir(dir);
+}
+
+Test(cli, absurd_memory_is_refused_with_the_estimate) {
+  const char *cmds[] = {"check", "run"};
+  for (int k = 0; k < 2; k++) {
+    expect_refused(cmds[k], SRC "/cases/dambreak-water.yaml --set fluid.dx=1e-5",
+                   "cases/dambreak-water.yaml: fluid.dx: ", "liquid particles); this machine has ");
+    expect_refused(cmds[k], SRC "/cases/dambreak-water.yaml --set fluid.gamma_grid_dx=1e-5",
+                   "fluid.gamma_grid_dx: ", "γ grid nodes)");
+    expect_refused(cmds[k], SRC "/cases/repose.yaml --set grains.regions.0.fill=random --set grains.regions.0.count=1000000000000",
+                   "grains.regions.0: ", "1e+12 grains)");
+    expect_refused(cmds[k], SRC "/cases/hydrostatic.yaml --set run.max_memory=1e6", "hydrostatic.yaml: fluid.dx: ",
+                   "more than run.max_memory = 1 MB; give a larger fluid.dx, or raise run.max_memory");
+  }
 }
