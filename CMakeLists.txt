@@ -11,6 +11,10 @@ endif()
 option(DEMSPH_WERROR "Treat warnings as errors" OFF)
 option(DEMSPH_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
 option(DEMSPH_NATIVE "Optimise for the build machine (-march=native)" ON)
+option(DEMSPH_FUZZ "Build the libFuzzer harness of the case loader, tests/fuzz (clang; scripts/fuzz.sh)" OFF)
+if(DEMSPH_FUZZ AND NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "DEMSPH_FUZZ=ON needs clang: configure a separate build dir with -DCMAKE_C_COMPILER=clang")
+endif()
 
 find_package(OpenMP REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
@@ -22,7 +26,7 @@ add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unknown-prag
 if(DEMSPH_WERROR)
   add_compile_options(-Werror)
 endif()
-if(DEMSPH_NATIVE AND NOT DEMSPH_SANITIZE)
+if(DEMSPH_NATIVE AND NOT DEMSPH_SANITIZE AND NOT DEMSPH_FUZZ)
   add_compile_options(-march=native)
 endif()
 # Bit-identical results for any thread count need the same floating-point code path
@@ -30,6 +34,15 @@ endif()
 add_compile_options(-ffp-contract=off -fno-math-errno)
 if(DEMSPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(DEMSPH_FUZZ)
+  # Every module carries libFuzzer's coverage hooks and the sanitizers; only
+  # the harness links libFuzzer's main (tests/fuzz/CMakeLists.txt). The
+  # sanitizers' checks keep clang from vectorising `omp simd` loops, which it
+  # would otherwise report as an error under -Werror: -Wno-pass-failed.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -Wno-pass-failed)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -53,6 +66,9 @@ add_executable(demsph src/main.c)
 target_link_libraries(demsph PRIVATE demsph_core)
 
 enable_testing()
+if(DEMSPH_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 if(CRITERION_FOUND)
   add_subdirectory(tests)
 else()

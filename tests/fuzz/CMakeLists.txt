@@ -1,0 +1,7 @@
+# The libFuzzer harness of the case loader (configure with -DDEMSPH_FUZZ=ON
+# and clang; scripts/fuzz.sh does both). The library is built with coverage
+# hooks (fuzzer-no-link, top-level CMakeLists.txt); only this executable
+# links libFuzzer's main.
+add_executable(fuzz_case fuzz_case.c)
+target_link_libraries(fuzz_case PRIVATE demsph_core)
+target_link_options(fuzz_case PRIVATE -fsanitize=fuzzer)

@@ -1,0 +1,8 @@
+walls:
+  - shape:
+      difference:
+        - box: {min: [0, 0, 0], max: [1, 1, 1]}
+time:
+  end: 1
+output:
+  interval: 0.1

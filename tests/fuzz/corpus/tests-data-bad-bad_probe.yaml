@@ -1,0 +1,10 @@
+walls:
+  - shape:
+      box: {min: [0, 0, 0], max: [1, 1, 1]}
+time:
+  end: 1
+output:
+  interval: 0.1
+probes:
+  - name: floor probe
+    point: [0.5, 0.5, 0]

@@ -1,0 +1,7 @@
+walls:
+  - shape:
+      box: {min: [0, 0, 0], max: [1, 1, 1]
+time:
+  end: 1
+output:
+  interval: 0.1

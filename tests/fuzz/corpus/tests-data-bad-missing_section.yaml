@@ -1,0 +1,5 @@
+walls:
+  - shape:
+      box: {min: [0, 0, 0], max: [1, 1, 1]}
+output:
+  interval: 0.1
