@@ -15,6 +15,10 @@ PACKAGES=(
   python3
   python3-numpy     # validation scripts
   python3-matplotlib
+  clang             # the case-loader fuzzer (scripts/fuzz.sh): libFuzzer needs clang
+  libclang-rt-14-dev  # libFuzzer and clang's ASan/UBSan runtimes
+  libomp-14-dev     # OpenMP for clang
+  valgrind          # the valgrind_tiny test
 )
 
 missing=()

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite: installs missing packages, builds with -Werror, runs
-# every test (unit and case tests) and then the unit tests again under
-# AddressSanitizer + UBSan. This is what .ci/run executes.
+# every test (unit and case tests), the unit tests again under AddressSanitizer
+# + UBSan, a tiny coupled run under valgrind, and 60 s of fuzzing of the case
+# loader. This is what .ci/run executes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -20,3 +21,12 @@ bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEMSPH_SANI
 echo "== unit tests under sanitizers"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -L unit -j1
+
+echo "== valgrind on a tiny coupled run"
+# Its own build without -march=native: valgrind 3.19 cannot decode AVX-512.
+cmake -S . -B build-valgrind -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEMSPH_WERROR=ON -DDEMSPH_NATIVE=OFF >/dev/null
+cmake --build build-valgrind --target demsph -j"$(nproc)"
+OMP_NUM_THREADS=1 ctest --test-dir build-valgrind --output-on-failure -L valgrind -j1
+
+echo "== fuzz the case loader (60 s, ASan/UBSan)"
+bash scripts/fuzz.sh 60 </dev/null

@@ -2,6 +2,8 @@
 # Tests that run whole cases carry the label "slow"; unit tests the label "unit"
 # (the sanitizer build runs the unit label only). "open": a reference the code
 # does not meet yet (docs/physics-notes.md); excluded from scripts/test.sh.
+# "valgrind": under valgrind, registered only in a build that valgrind can run
+# (scripts/test.sh makes build-valgrind for it).
 file(GLOB DEMSPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(src ${DEMSPH_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -50,3 +52,18 @@ add_test(NAME dambreak_solid_liquid_short
           --out ${CMAKE_BINARY_DIR}/dambreak-solid-liquid-short
           --set time.end=0.15 --set output.interval=0.01 --snapshots 0.05 0.1 0.15)
 set_tests_properties(dambreak_solid_liquid_short PROPERTIES LABELS "slow" TIMEOUT 1200)
+
+# A tiny coupled run (tests/cases/tiny.yaml: 324 particles, 9 grains, 8 steps
+# with outputs) under valgrind: no invalid access, no use of uninitialised
+# values, no leak. Only in a build without -march=native (valgrind 3.19 cannot
+# decode AVX-512) and without the sanitizers (they do not run under valgrind).
+# One thread: libgomp then starts no pool, and valgrind reports nothing of it,
+# so no suppressions are needed (about 15 s).
+find_program(VALGRIND_PROGRAM valgrind)
+if(VALGRIND_PROGRAM AND NOT DEMSPH_NATIVE AND NOT DEMSPH_SANITIZE AND NOT DEMSPH_FUZZ)
+  add_test(NAME valgrind_tiny
+    COMMAND ${VALGRIND_PROGRAM} --error-exitcode=1 --leak-check=full -q
+            $<TARGET_FILE:demsph> run ${CMAKE_SOURCE_DIR}/tests/cases/tiny.yaml -o ${CMAKE_BINARY_DIR}/valgrind-tiny)
+  set_tests_properties(valgrind_tiny PROPERTIES LABELS "valgrind" TIMEOUT 300
+                       ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=PASSIVE")
+endif()
