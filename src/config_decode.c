@@ -11,6 +11,10 @@
 #include "config_priv.h"
 
 #define SHAPE_MAX_DEPTH 64 /* also stops alias cycles such as "&s {union: [*s]}" */
+/* Shapes of a whole case. An alias is decoded again at every use, so 30
+ * nested "{union: [&a X, *a]}" would ask for 2^30 of them: far beyond any
+ * real case (every φ evaluation visits every node) and refused. */
+#define SHAPE_MAX_COUNT 10000
 #define DEG_TO_RAD (3.14159265358979323846 / 180.0)
 
 /* --- scalar readers --- */
@@ -566,6 +570,8 @@ static void add_shape_node(struct shape_sink *sink, struct geom_node *node,
 static int decode_shape(struct config_ctx *ctx, int id, struct shape_sink *sink, int *out_node) {
   if (sink->depth >= SHAPE_MAX_DEPTH)
     return config_fail(ctx, id, "shapes nested too deeply (more than %d levels)", SHAPE_MAX_DEPTH);
+  if (++ctx->n_shapes > SHAPE_MAX_COUNT)
+    return config_fail(ctx, id, "more than %d shapes in the case (an alias counts at every use)", SHAPE_MAX_COUNT);
   int status = expect_type(ctx, id, YAML_MAPPING_NODE);
   if (status == CORE_OK) status = check_keys(ctx, id, config_shape_keys);
   enum geom_kind kind = GEOM_BOX;

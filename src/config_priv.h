@@ -40,6 +40,7 @@ struct config_ctx {
   struct core_err *err;
   struct config_mesh_todo *mesh_todo; /* meshes to sample after the decode */
   int n_mesh_todo;
+  int n_shapes;     /* shape nodes decoded so far (aliases count at every use) */
 };
 
 /* --- config.c: paths and errors --- */

@@ -8,8 +8,11 @@
 
 #include "config_priv.h"
 
-/* Guards the recursive copy against alias cycles ("&a [*a]"). */
+/* Guard the recursive copy against alias cycles ("&a [*a]") and against
+ * aliases that double at every level ("[&a [&b x, *b], *a]"): the copy
+ * expands every alias. */
 #define SET_MAX_DEPTH 64
+#define SET_MAX_NODES 10000
 
 static int node_count(const yaml_document_t *doc) {
   return (int)(doc->nodes.top - doc->nodes.start);
@@ -27,23 +30,23 @@ static int add_plain_scalar(yaml_document_t *doc, const char *text) {
                                           YAML_PLAIN_SCALAR_STYLE));
 }
 
-static int graft(yaml_document_t *dst, yaml_document_t *src, int id, int depth);
+static int graft(yaml_document_t *dst, yaml_document_t *src, int id, int depth, int *left);
 
-static int graft_sequence(yaml_document_t *dst, yaml_document_t *src, yaml_node_t *n, int depth) {
+static int graft_sequence(yaml_document_t *dst, yaml_document_t *src, yaml_node_t *n, int depth, int *left) {
   int seq = checked(yaml_document_add_sequence(dst, n->tag, n->data.sequence.style));
   for (yaml_node_item_t *it = n->data.sequence.items.start; it < n->data.sequence.items.top; it++) {
-    int item = graft(dst, src, *it, depth + 1);
+    int item = graft(dst, src, *it, depth + 1, left);
     if (!item) return 0;
     CORE_ASSERT(yaml_document_append_sequence_item(dst, seq, item));
   }
   return seq;
 }
 
-static int graft_mapping(yaml_document_t *dst, yaml_document_t *src, yaml_node_t *n, int depth) {
+static int graft_mapping(yaml_document_t *dst, yaml_document_t *src, yaml_node_t *n, int depth, int *left) {
   int map = checked(yaml_document_add_mapping(dst, n->tag, n->data.mapping.style));
   for (yaml_node_pair_t *p = n->data.mapping.pairs.start; p < n->data.mapping.pairs.top; p++) {
-    int key = graft(dst, src, p->key, depth + 1);
-    int value = key ? graft(dst, src, p->value, depth + 1) : 0;
+    int key = graft(dst, src, p->key, depth + 1, left);
+    int value = key ? graft(dst, src, p->value, depth + 1, left) : 0;
     if (!value) return 0;
     CORE_ASSERT(yaml_document_append_mapping_pair(dst, map, key, value));
   }
@@ -51,16 +54,17 @@ static int graft_mapping(yaml_document_t *dst, yaml_document_t *src, yaml_node_t
 }
 
 /* Copies node `id` of src and everything below it into dst; returns the new
- * id, or 0 if the tree is nested deeper than SET_MAX_DEPTH. */
-static int graft(yaml_document_t *dst, yaml_document_t *src, int id, int depth) {
+ * id, or 0 if the tree is nested deeper than SET_MAX_DEPTH or the copy would
+ * exceed *left more nodes (then *left < 0). */
+static int graft(yaml_document_t *dst, yaml_document_t *src, int id, int depth, int *left) {
   yaml_node_t *n = yaml_document_get_node(src, id);
-  if (depth > SET_MAX_DEPTH || !n) return 0;
+  if (depth > SET_MAX_DEPTH || !n || --*left < 0) return 0;
   switch (n->type) {
   case YAML_SCALAR_NODE:
     return checked(yaml_document_add_scalar(dst, n->tag, n->data.scalar.value,
                                             (int)n->data.scalar.length, n->data.scalar.style));
-  case YAML_SEQUENCE_NODE: return graft_sequence(dst, src, n, depth);
-  case YAML_MAPPING_NODE: return graft_mapping(dst, src, n, depth);
+  case YAML_SEQUENCE_NODE: return graft_sequence(dst, src, n, depth, left);
+  case YAML_MAPPING_NODE: return graft_mapping(dst, src, n, depth, left);
   default: return 0;
   }
 }
@@ -82,8 +86,12 @@ static int graft_value(yaml_document_t *doc, const char *spec, const char *text,
   yaml_parser_delete(&parser);
   /* "key=" (nothing after the '=') is an empty scalar, which then fails
    * validation with a message naming the key */
-  *out = yaml_document_get_root_node(&value) ? graft(doc, &value, 1, 0) : add_plain_scalar(doc, "");
+  int left = SET_MAX_NODES;
+  *out = yaml_document_get_root_node(&value) ? graft(doc, &value, 1, 0, &left) : add_plain_scalar(doc, "");
   yaml_document_delete(&value);
+  if (!*out && left < 0)
+    return core_fail(err, CORE_ERR_INPUT, "--set %s: value too large (more than %d nodes with its aliases expanded)",
+                     spec, SET_MAX_NODES);
   if (!*out) return core_fail(err, CORE_ERR_INPUT, "--set %s: value nested too deeply", spec);
   return CORE_OK;
 }

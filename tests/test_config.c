@@ -727,3 +727,27 @@ Test(config_fuzz, set_key_not_utf8) {
   cr_expect_str_eq(c.name, "caf\xc3\xa9");
   config_free(&c);
 }
+
+/* Aliases that double at every level ("{union: [&a X, *a]}" nested 30 deep)
+ * made the loader decode 2^30 shapes: a hang, then out of memory. */
+Test(config_fuzz, alias_bomb_in_the_file) {
+  expect_error(BAD("alias_bomb.yaml"),
+               BAD("alias_bomb.yaml") ":5:181: walls.0.shape.union.0.union.1.union.0.union.0.union.1.union.1."
+                                      "union.1.union.0.union.0.union.0.union.0.union.1.union.0: more than 10000 "
+                                      "shapes in the case (an alias counts at every use)");
+}
+
+/* The same in a --set value: its copy into the document expanded every alias. */
+Test(config_fuzz, alias_bomb_in_a_set) {
+  char spec[4096] = "walls.0.shape=", inner[4000] = "{box: {min: [0, 0, 0], max: [1, 1, 1]}}", next[4000];
+  for (int i = 0; i < 30; i++) {
+    snprintf(next, sizeof next, "{union: [&a%d %s, *a%d]}", i, inner, i);
+    memcpy(inner, next, sizeof inner);
+  }
+  strcat(spec, inner);
+  const char *sets[] = {spec};
+  char expected[4200];
+  snprintf(expected, sizeof expected, "--set %s: value too large (more than 10000 nodes with its aliases expanded)",
+           spec);
+  expect_error_sets(GOOD("minimal.yaml"), sets, 1, expected);
+}
