@@ -21,6 +21,7 @@
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <xxhash.h>
 
@@ -28,6 +29,7 @@
 #define DEGENERATE_SIN 1e-12 /* a triangle with |e1 × e2| below this times its longest edge² has no normal */
 #define FLAT_REL 1e-10       /* coplanarity tolerance of geom_mesh_ball, times the box diagonal */
 #define BVH_LEAF 4           /* triangles per leaf at most */
+#define STL_MAX_BYTES 1e9    /* 20 million binary triangles: far beyond what the grids here can resolve */
 #define BVH_STACK 256        /* deeper than any median-split tree of < 2^31 triangles */
 #define GRID_MAX_NODES 2e8   /* 1.6 GB of doubles: beyond it the grid spacing is surely a mistake */
 #define CACHE_VERSION 1u     /* bump when the sampled values change for the same inputs */
@@ -153,6 +155,17 @@ static int parse_ascii(char *text, size_t len, double scale, const char *path, s
 static int read_file(const char *path, unsigned char **buf, size_t *len, struct core_err *err) {
   FILE *f = fopen(path, "rb");
   if (!f) return core_fail(err, CORE_ERR_INPUT, "cannot open '%s': %s", path, strerror(errno));
+  /* a device such as /dev/zero never ends, and a huge file is surely not the
+   * mesh meant: refuse both before reading */
+  struct stat st;
+  const char *why = fstat(fileno(f), &st) != 0 ? strerror(errno)
+                    : !S_ISREG(st.st_mode)      ? "not a regular file"
+                    : st.st_size > STL_MAX_BYTES ? "larger than 1 GB"
+                                                 : NULL;
+  if (why) {
+    fclose(f);
+    return core_fail(err, CORE_ERR_INPUT, "cannot read '%s': %s", path, why);
+  }
   size_t cap = 1 << 16, n = 0, got;
   unsigned char *b = core_alloc(cap + 1);
   while ((got = fread(b + n, 1, cap - n, f)) > 0) {

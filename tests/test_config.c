@@ -751,3 +751,9 @@ Test(config_fuzz, alias_bomb_in_a_set) {
            spec);
   expect_error_sets(GOOD("minimal.yaml"), sets, 1, expected);
 }
+
+/* A device as the mesh file: reading /dev/zero never ended. */
+Test(config_fuzz, mesh_file_not_regular) {
+  expect_error(BAD("mesh_device.yaml"),
+               BAD("mesh_device.yaml") ":5:20: walls.0.shape.mesh.file: cannot read '/dev/zero': not a regular file");
+}
