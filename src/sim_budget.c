@@ -134,10 +134,11 @@ static double region_grains(const struct config_grain_region *gr, const double l
   return floor(gr->solid_fraction * box_volume(lo, hi) / mean_grain_volume(gr->diameter, gr->diameter_max));
 }
 
-/* Per grain the store, the Verlet list (~16 partners of 4 B) and its reference
- * positions, and with liquid the coupling's arrays; the contact grid's cells
- * are a little over the largest diameter plus the skin. The key named is the
- * region asking for the most grains. */
+/* Per grain the store, the DEM's lists, pairs, wall faces and periodic ghosts
+ * (dem_bytes: about 1 kB per grain in the settled, periodic bench bed, 2.2 kB
+ * in all; rounded up here), and with liquid the coupling's arrays; the contact
+ * grid's cells are a little over the largest diameter plus the skin. The key
+ * named is the region asking for the most grains. */
 static void grain_terms(const struct config_case *c, const double lo[3], const double hi[3], struct sim_budget *b) {
   const struct config_grains *g = &c->grains;
   double n = 0.0, most = -1.0;
@@ -151,7 +152,7 @@ static void grain_terms(const struct config_case *c, const double lo[3], const d
   }
   char key[64];
   snprintf(key, sizeof key, "grains.regions.%d", worst);
-  const double each = PART_SOLID_BYTES + 16 * 4 + 3 * 8 + 64 + (c->fluid.present ? 96.0 : 0.0);
+  const double each = PART_SOLID_BYTES + 1200.0 + (c->fluid.present ? 96.0 : 0.0);
   add_term(b, n, each, "grains", key, "ask for fewer or larger grains");
   const double skin = g->skin > 0.0 ? g->skin : 0.1 * smallest_diameter(g);
   const double reach = largest_diameter(g) + skin;

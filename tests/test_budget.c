@@ -1,0 +1,76 @@
+/* The memory estimate (sim_budget): an upper bound of what sim_setup then
+ * allocates for real cases, and a refusal naming the key for absurd ones. */
+#define _POSIX_C_SOURCE 200809L
+#include <criterion/criterion.h>
+#include <string.h>
+
+#include "config.h"
+#include "sim.h"
+#include "sim_budget.h"
+
+#define SRC DEMSPH_SOURCE_DIR
+
+/* The estimate for a case, then what its set-up holds. */
+static void expect_bound(const char *path) {
+  struct config_case c;
+  struct core_err err = {{0}};
+  cr_assert_eq(config_load(path, NULL, 0, &c, &err), CORE_OK, "%s", err.msg);
+  struct sim s;
+  cr_assert_eq(sim_setup(&s, &c, &err), CORE_OK, "%s", err.msg);
+  struct sim_budget b;
+  sim_budget_estimate(&c, s.domain_lo, s.domain_hi, &b);
+  cr_expect(b.bytes >= (double)sim_bytes(&s), "%s: estimate %.3g B below the %zu B the set-up holds", path,
+            b.bytes, sim_bytes(&s));
+  cr_expect(b.bytes <= 5.0 * (double)sim_bytes(&s) + 1e6, "%s: estimate %.3g B, set-up %zu B: too loose to be useful",
+            path, b.bytes, sim_bytes(&s));
+  sim_free(&s);
+  config_free(&c);
+}
+
+Test(budget, bounds_the_setup_liquid) { expect_bound(SRC "/cases/hydrostatic.yaml"); }
+Test(budget, bounds_the_setup_grains) { expect_bound(SRC "/tests/cases/bed.yaml"); }
+Test(budget, bounds_the_setup_coupled) { expect_bound(SRC "/tests/cases/tiny.yaml"); }
+
+/* Each part names its own key; the largest decides the message. */
+Test(budget, names_the_largest_part) {
+  struct config_case c;
+  struct core_err err = {{0}};
+  const char *sets[] = {"grains.regions.0.fill=random", "grains.regions.0.count=1000000000000"};
+  cr_assert_eq(config_load(SRC "/tests/cases/tiny.yaml", sets, 2, &c, &err), CORE_OK, "%s", err.msg);
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.05, 0.05, 0.05};
+  struct sim_budget b;
+  sim_budget_estimate(&c, lo, hi, &b);
+  cr_assert(b.largest >= 0);
+  cr_expect_str_eq(b.term[b.largest].key, "grains.regions.0");
+  cr_expect_eq(b.term[b.largest].count, 1e12);
+  cr_expect_eq(sim_budget_check(&c, lo, hi, &err), CORE_ERR_MEMORY);
+  cr_expect(strstr(err.msg, "tiny.yaml: grains.regions.0: the case would need about ") != NULL, "%s", err.msg);
+  config_free(&c);
+}
+
+/* An explicit run.max_memory replaces the share of physical memory, both ways. */
+static int check_with(const char *max_memory, double dx, struct sim_budget *b, struct core_err *err) {
+  struct config_case c;
+  char set[64];
+  snprintf(set, sizeof set, "run.max_memory=%s", max_memory);
+  const char *sets[] = {set};
+  cr_assert_eq(config_load(SRC "/cases/dambreak-water.yaml", sets, 1, &c, err), CORE_OK, "%s", err->msg);
+  c.fluid.dx = dx;
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.45, 0.05715, 0.15}; /* the tank */
+  sim_budget_estimate(&c, lo, hi, b);
+  int rc = sim_budget_check(&c, lo, hi, err);
+  config_free(&c);
+  return rc;
+}
+
+Test(budget, max_memory_sets_the_limit) {
+  struct sim_budget b;
+  struct core_err err = {{0}};
+  cr_expect_eq(check_with("1e15", 1e-4, &b, &err), CORE_OK, "%s", err.msg);
+  cr_expect_eq(b.limit, 1e15);
+  cr_expect(b.bytes > 0.8 * b.physical, "Δx = 0.1 mm needs more than this machine (%.3g B): the test means that",
+            b.bytes);
+  cr_expect_eq(check_with("1e6", 0.005, &b, &err), CORE_ERR_MEMORY);
+  cr_expect(strstr(err.msg, "more than run.max_memory = 1 MB; give a larger fluid.dx, or raise run.max_memory") != NULL,
+            "%s", err.msg);
+}
