@@ -13,8 +13,10 @@
 #define SHAPE_MAX_DEPTH 64 /* also stops alias cycles such as "&s {union: [*s]}" */
 /* Shapes of a whole case. An alias is decoded again at every use, so 30
  * nested "{union: [&a X, *a]}" would ask for 2^30 of them: far beyond any
- * real case (every φ evaluation visits every node) and refused. */
-#define SHAPE_MAX_COUNT 10000
+ * real case (every φ evaluation visits every node; a detailed wall is a
+ * mesh) and refused. Small enough that the node arrays, grown one node at a
+ * time, stay cheap to build even under ASan (whose realloc always copies). */
+#define SHAPE_MAX_COUNT 1000
 #define DEG_TO_RAD (3.14159265358979323846 / 180.0)
 
 /* --- scalar readers --- */

@@ -732,8 +732,8 @@ Test(config_fuzz, set_key_not_utf8) {
  * made the loader decode 2^30 shapes: a hang, then out of memory. */
 Test(config_fuzz, alias_bomb_in_the_file) {
   expect_error(BAD("alias_bomb.yaml"),
-               BAD("alias_bomb.yaml") ":5:181: walls.0.shape.union.0.union.1.union.0.union.0.union.1.union.1."
-                                      "union.1.union.0.union.0.union.0.union.0.union.1.union.0: more than 10000 "
+               BAD("alias_bomb.yaml") ":5:181: walls.0.shape.union.0.union.0.union.0.union.0.union.0.union.1."
+                                      "union.1.union.1.union.1.union.1.union.0.union.0.union.0: more than 1000 "
                                       "shapes in the case (an alias counts at every use)");
 }
 
