@@ -243,7 +243,8 @@ struct config_case {
 
 /* Loads and validates a case. `sets` are "key.path=value" overrides applied
  * before validation. On error returns CORE_ERR_INPUT with err->msg of the form
- * "case.yaml:LINE:COL: key.path: reason" (or "--set key.path=value: reason"). */
+ * "case.yaml:LINE:COL: key.path: reason" (or "--set key.path=value: reason"),
+ * or CORE_ERR_MEMORY (same form) for a mesh grid of absurdly many nodes. */
 int config_load(const char *path, const char *const *sets, int n_sets, struct config_case *out,
                 struct core_err *err);
 

@@ -480,10 +480,12 @@ static int sample_meshes(struct config_ctx *ctx, struct config_case *c) {
     struct geom_mesh *m = &t->g->mesh[t->mesh];
     const double dx = t->grid_dx > 0.0 ? t->grid_dx : mesh_default_dx(c, m);
     struct core_err e;
-    if (geom_mesh_sample(m, dx, mesh_pad(c, dx), 1, &e) != CORE_OK) {
+    const int rc = geom_mesh_sample(m, dx, mesh_pad(c, dx), 1, &e);
+    if (rc != CORE_OK) {
       config_path_pop(ctx, 0);
       config_path_push(ctx, t->path);
-      return config_fail(ctx, t->id, "%s", e.msg);
+      config_fail(ctx, t->id, "%s", e.msg);
+      return rc; /* CORE_ERR_MEMORY for a grid of absurdly many nodes, refused before it is allocated */
     }
   }
   return CORE_OK;

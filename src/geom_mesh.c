@@ -802,7 +802,7 @@ static int grid_layout(const struct geom_mesh *m, double dx, double pad, double 
     n[a] = cells < 1e9 ? (int)cells + 1 : 0;
   }
   if (!(total <= GRID_MAX_NODES))
-    return core_fail(err, CORE_ERR_INPUT,
+    return core_fail(err, CORE_ERR_MEMORY,
                      "%s: a grid of %.3g nodes (%.3g GB) at grid_dx = %g m is too many for a mesh of %g m; give "
                      "a larger grid_dx", base_name(m->source), total, 8e-9 * total, dx, m->size);
   return CORE_OK;

@@ -146,8 +146,8 @@ Test(cli, unstable_run_exits_3_with_the_last_state) {
 
 /* A case that would need absurd memory is refused by check and by run before
  * anything is allocated or written, with the estimate and the key to change
- * (exit status 5): an absurd Δx, grain count or γ grid, and a run.max_memory
- * below what a sane case needs. */
+ * (exit status 5): an absurd Δx, grain count, γ grid or mesh grid, and a
+ * run.max_memory below what a sane case needs. */
 static void expect_refused(const char *command, const char *sets, const char *key, const char *part) {
   char dir[64], out[4096], cmd[1024], sub[128];
   tmpdir(dir, sizeof dir);
@@ -158,7 +158,6 @@ static void expect_refused(const char *command, const char *sets, const char *ke
   cr_assert_eq(run_cmd(cmd, out, sizeof out), 5, "%s: %s", cmd, out);
   cr_expect(core_time() - t0 < 1.0, "the refusal must come before the set-up (%.2f s)", core_time() - t0);
   cr_assert(strstr(out, key) != NULL, "the message must name %s: %s", key, out);
-  cr_assert(strstr(out, ": the case would need about ") != NULL, "%s", out);
   cr_assert(strstr(out, part) != NULL, "%s", out);
   cr_assert(!exists(sub), "a refused case must not create its output directory (%s)", cmd);
   rmdir(dir);
@@ -168,11 +167,16 @@ Test(cli, absurd_memory_is_refused_with_the_estimate) {
   const char *cmds[] = {"check", "run"};
   for (int k = 0; k < 2; k++) {
     expect_refused(cmds[k], SRC "/cases/dambreak-water.yaml --set fluid.dx=1e-5",
-                   "cases/dambreak-water.yaml: fluid.dx: ", "liquid particles); this machine has ");
+                   "cases/dambreak-water.yaml: fluid.dx: the case would need about ",
+                   "liquid particles); this machine has ");
     expect_refused(cmds[k], SRC "/cases/dambreak-water.yaml --set fluid.gamma_grid_dx=1e-5",
-                   "fluid.gamma_grid_dx: ", "γ grid nodes)");
-    expect_refused(cmds[k], SRC "/cases/repose.yaml --set grains.regions.0.fill=random --set grains.regions.0.count=1000000000000",
-                   "grains.regions.0: ", "1e+12 grains)");
+                   "fluid.gamma_grid_dx: the case would need about ", "γ grid nodes)");
+    expect_refused(cmds[k],
+                   SRC "/cases/repose.yaml --set grains.regions.0.fill=random --set grains.regions.0.count=1000000000000",
+                   "grains.regions.0: the case would need about ", "1e+12 grains)");
+    expect_refused(cmds[k], SRC "/cases/hydrostatic-mesh.yaml --set walls.0.shape.mesh.grid_dx=1e-5",
+                   "--set walls.0.shape.mesh.grid_dx=1e-5: tank.stl: a grid of 3.05e+12 nodes",
+                   "is too many for a mesh of 0.206155 m; give a larger grid_dx");
     expect_refused(cmds[k], SRC "/cases/hydrostatic.yaml --set run.max_memory=1e6", "hydrostatic.yaml: fluid.dx: ",
                    "more than run.max_memory = 1 MB; give a larger fluid.dx, or raise run.max_memory");
   }
