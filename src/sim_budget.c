@@ -192,7 +192,8 @@ static void mesh_terms(const struct config_case *c, struct sim_budget *b) {
       nodes += copies * (double)m->sdf.n[0] * m->sdf.n[1] * m->sdf.n[2];
     }
   if (bytes > 0.0) {
-    struct sim_budget_term *t = add_term(b, nodes, 0.0, "mesh grid nodes", "grid_dx", "give the meshes a larger grid_dx");
+    struct sim_budget_term *t =
+        add_term(b, nodes, 0.0, "mesh grid nodes", "grid_dx", "give the meshes a larger grid_dx");
     t->bytes = bytes;
   }
 }
@@ -221,10 +222,6 @@ void sim_budget_estimate(const struct config_case *c, const double lo[3], const 
 /* "1.23 GB": decimal units, as `demsph check` prints MB. */
 static void format_bytes(char out[32], double bytes) {
   static const char *const unit[] = {"B", "kB", "MB", "GB", "TB", "PB", "EB"};
-  if (!(bytes < HUGE_VAL)) {
-    snprintf(out, 32, "an unbounded amount");
-    return;
-  }
   int u = 0;
   while (u < 6 && bytes >= 1000.0) bytes /= 1000.0, u++;
   snprintf(out, 32, "%.3g %s", bytes, unit[u]);
@@ -235,20 +232,22 @@ int sim_budget_check(const struct config_case *c, const double lo[3], const doub
   sim_budget_estimate(c, lo, hi, &b);
   if (b.largest < 0 || !(b.limit > 0.0) || b.bytes <= b.limit) return CORE_OK;
   const struct sim_budget_term *t = &b.term[b.largest];
-  char need[32], limit[32], phys[32], what[160];
-  format_bytes(need, b.bytes);
+  char need[48] = "an unbounded amount", limit[32], phys[32], what[160];
+  if (b.bytes < HUGE_VAL) {
+    format_bytes(limit, b.bytes); /* borrowed for a moment */
+    snprintf(need, sizeof need, "about %s", limit);
+  }
   format_bytes(limit, b.limit);
   format_bytes(phys, b.physical);
   if (t->count < HUGE_VAL) snprintf(what, sizeof what, "%.3g %s", t->count, t->what);
   else snprintf(what, sizeof what, "unboundedly many %s", t->what);
   if (c->run.max_memory > 0.0)
     return core_fail(err, CORE_ERR_MEMORY,
-                     "%s: %s: the case would need about %s of memory (the largest part: %s), more than run.max_memory = %s; %s, or "
-                     "raise run.max_memory",
+                     "%s: %s: the case would need %s of memory (the largest part: %s), more than "
+                     "run.max_memory = %s; %s, or raise run.max_memory",
                      c->path, t->key, need, what, limit, t->remedy);
   return core_fail(err, CORE_ERR_MEMORY,
-                   "%s: %s: the case would need about %s of memory (the largest part: %s); this machine has %s, of which a run may "
-                   "use %.0f %% (%s); %s, or set run.max_memory [bytes] to allow more",
-                   c->path, t->key, need, what, phys, 100.0 * BUDGET_SHARE, limit,
-                   t->remedy);
+                   "%s: %s: the case would need %s of memory (the largest part: %s); this machine has %s, "
+                   "of which a run may use %.0f %% (%s); %s, or set run.max_memory [bytes] to allow more",
+                   c->path, t->key, need, what, phys, 100.0 * BUDGET_SHARE, limit, t->remedy);
 }
