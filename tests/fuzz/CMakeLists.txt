@@ -5,3 +5,8 @@
 add_executable(fuzz_case fuzz_case.c)
 target_link_libraries(fuzz_case PRIVATE demsph_core)
 target_link_options(fuzz_case PRIVATE -fsanitize=fuzzer)
+
+# The STL reader behind `mesh:` (fuzz_case's cases name no existing file).
+add_executable(fuzz_stl fuzz_stl.c)
+target_link_libraries(fuzz_stl PRIVATE demsph_core)
+target_link_options(fuzz_stl PRIVATE -fsanitize=fuzzer)
