@@ -32,6 +32,9 @@ seconds="${1:-60}"
 target=fuzz_case dict=tests/fuzz/case.dict corpus=corpus
 if [ "${2:-}" = "stl" ]; then
   target=fuzz_stl dict=tests/fuzz/stl.dict corpus=corpus-stl seeds=tests/fuzz/corpus-stl
+elif [ -n "${2:-}" ] || ! [[ "$seconds" =~ ^[0-9]+$ ]]; then
+  echo "usage: scripts/fuzz.sh [SECONDS [stl]] | --refresh-corpus" >&2
+  exit 1
 fi
 
 dir=build-fuzz
