@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "dem.h"
 #include "part.h"
 
 static const double PI = 3.14159265358979323846;
@@ -154,6 +155,10 @@ static void grain_terms(const struct config_case *c, const double lo[3], const d
   snprintf(key, sizeof key, "grains.regions.%d", worst);
   const double each = PART_SOLID_BYTES + 1200.0 + (c->fluid.present ? 96.0 : 0.0);
   add_term(b, n, each, "grains", key, "ask for fewer or larger grains");
+  /* contact constants of every pair of materials and of every material against
+   * every wall: the case's dem_pair and the solver's coefficients (~56 B) */
+  const double n_mat = g->n_materials, pairs = n_mat * n_mat + n_mat * (c->walls.n_obj > 0 ? c->walls.n_obj : 1);
+  add_term(b, pairs, 2.0 * sizeof(struct dem_pair), "material pairs", "grains.materials", "use fewer materials");
   const double skin = g->skin > 0.0 ? g->skin : 0.1 * smallest_diameter(g);
   const double reach = largest_diameter(g) + skin;
   if (reach > 0.0)

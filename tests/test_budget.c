@@ -74,3 +74,22 @@ Test(budget, max_memory_sets_the_limit) {
   cr_expect(strstr(err.msg, "more than run.max_memory = 1 MB; give a larger fluid.dx, or raise run.max_memory") != NULL,
             "%s", err.msg);
 }
+
+/* Contact constants grow with the square of the materials: 40 000 of them
+ * (a 1 MB file) once asked for 237 GB before any check. */
+Test(budget, counts_material_pairs) {
+  struct config_case c;
+  struct core_err err = {{0}};
+  const char *sets[] = {"run.max_memory=2e6"};
+  cr_assert_eq(config_load(SRC "/tests/cases/tiny.yaml", sets, 1, &c, &err), CORE_OK, "%s", err.msg);
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.05, 0.05, 0.05};
+  cr_expect_eq(sim_budget_check(&c, lo, hi, &err), CORE_OK, "%s", err.msg);
+  const int n_mat = c.grains.n_materials;
+  c.grains.n_materials = 200; /* only counted: the estimate reads no material */
+  cr_expect_eq(sim_budget_check(&c, lo, hi, &err), CORE_ERR_MEMORY);
+  cr_expect(strstr(err.msg, "tiny.yaml: grains.materials: the case would need about ") != NULL, "%s", err.msg);
+  cr_expect(strstr(err.msg, "4.02e+04 material pairs), more than run.max_memory = 2 MB; use fewer materials") != NULL,
+            "%s", err.msg);
+  c.grains.n_materials = n_mat;
+  config_free(&c);
+}
