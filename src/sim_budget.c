@@ -203,6 +203,21 @@ static void mesh_terms(const struct config_case *c, struct sim_budget *b) {
   }
 }
 
+/* walls.vtp at an explicit output.walls_dx (the default follows Δx or the
+ * grains and stays small): geom_surface.c keeps two layers of φ and edge
+ * caches (72 B per node of a layer) and emits a few triangles per cell of
+ * the walls' surface, bounded here by the domain box's faces. */
+static void surface_terms(const struct config_case *c, const double lo[3], const double hi[3], struct sim_budget *b) {
+  const double dx = c->output.walls_dx;
+  if (!(dx > 0.0)) return;
+  double n[3];
+  for (int a = 0; a < 3; a++) n[a] = ceil(fmax(0.0, hi[a] - lo[a]) / dx) + 7.0; /* 2 dx of margin, the padding */
+  const double layer = n[0] * n[1], faces = 2.0 * (n[0] * n[1] + n[1] * n[2] + n[0] * n[2]);
+  struct sim_budget_term *t = add_term(b, layer * n[2], 0.0, "wall surface grid nodes", "output.walls_dx",
+                                       "give a larger output.walls_dx (0: the default)");
+  t->bytes = 72.0 * layer + 4.0 * faces * (3 * 4 + 3 * 8);
+}
+
 void sim_budget_estimate(const struct config_case *c, const double lo[3], const double hi[3],
                          struct sim_budget *b) {
   memset(b, 0, sizeof *b);
@@ -213,6 +228,7 @@ void sim_budget_estimate(const struct config_case *c, const double lo[3], const 
   if (c->grains.present) grain_terms(c, lo, hi, b);
   probe_terms(c, b);
   mesh_terms(c, b);
+  surface_terms(c, lo, hi, b);
   b->largest = -1;
   for (int i = 0; i < b->n_term; i++) {
     /* NaN from an overflowing product (inf × 0) counts as unbounded */

@@ -17,7 +17,7 @@ struct sim_budget_term {
   const char *remedy; /* "give a larger fluid.dx", ... */
 };
 
-enum { SIM_BUDGET_MAX_TERMS = 12 }; /* 9 parts at most: see sim_budget_estimate */
+enum { SIM_BUDGET_MAX_TERMS = 12 }; /* 10 parts at most: see sim_budget_estimate */
 
 struct sim_budget {
   struct sim_budget_term term[SIM_BUDGET_MAX_TERMS];

@@ -146,8 +146,8 @@ Test(cli, unstable_run_exits_3_with_the_last_state) {
 
 /* A case that would need absurd memory is refused by check and by run before
  * anything is allocated or written, with the estimate and the key to change
- * (exit status 5): an absurd Δx, grain count, γ grid or mesh grid, and a
- * run.max_memory below what a sane case needs. */
+ * (exit status 5): an absurd Δx, grain count, γ grid, mesh grid or walls.vtp
+ * resolution, and a run.max_memory below what a sane case needs. */
 static void expect_refused(const char *command, const char *sets, const char *key, const char *part) {
   char dir[64], out[4096], cmd[1024], sub[128];
   tmpdir(dir, sizeof dir);
@@ -177,6 +177,8 @@ Test(cli, absurd_memory_is_refused_with_the_estimate) {
     expect_refused(cmds[k], SRC "/cases/hydrostatic-mesh.yaml --set walls.0.shape.mesh.grid_dx=1e-5",
                    "--set walls.0.shape.mesh.grid_dx=1e-5: tank.stl: a grid of 3.05e+12 nodes",
                    "is too many for a mesh of 0.206155 m; give a larger grid_dx");
+    expect_refused(cmds[k], SRC "/cases/hydrostatic.yaml --set output.walls_dx=1e-6",
+                   "hydrostatic.yaml: output.walls_dx: the case would need about ", "wall surface grid nodes)");
     expect_refused(cmds[k], SRC "/cases/hydrostatic.yaml --set run.max_memory=1e6", "hydrostatic.yaml: fluid.dx: ",
                    "more than run.max_memory = 1 MB; give a larger fluid.dx, or raise run.max_memory");
   }
