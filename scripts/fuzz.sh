@@ -50,14 +50,16 @@ trap 'rm -rf "$scratch"' EXIT
 
 echo "fuzz: $target, $seconds s over $seeds (+ $(ls "$work" | wc -l) inputs of earlier runs in $work)"
 # -malloc_limit_mb: one allocation above it is reported as an absurd one;
-# -timeout: seconds per input before it counts as a hang. One thread: the
+# -timeout: seconds per input before it counts as a hang: the slowest
+# legitimate inputs (1000 aliased shapes, the most a case may hold) take
+# about 1 s under ASan, and took 13 s on a loaded machine. One thread: the
 # loader does not need more, and the machine is shared.
 rc=0
 TMPDIR="$scratch" OMP_NUM_THREADS=1 OMP_WAIT_POLICY=PASSIVE \
   ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   "$dir/tests/fuzz/$target" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=1024 \
-  -timeout=10 -max_len=16384 -dict="$dict" -artifact_prefix="$artifacts/" \
+  -timeout=30 -max_len=16384 -dict="$dict" -artifact_prefix="$artifacts/" \
   -print_final_stats=1 "$work" "$seeds" >"$log" 2>&1 </dev/null || rc=$?
 tail -n 25 "$log"
 if [ "$rc" -ne 0 ]; then
