@@ -227,6 +227,11 @@ struct config_probe_analysis {
   double band;           /* fraction of the bed's chord, about its middle, that the surface fit uses; (0, 1], default 0.6 */
 };
 
+/* `run:` — what the run may use of the machine. */
+struct config_run {
+  double max_memory;   /* [bytes]; 0 = 80 % of physical memory (default); the memory estimate must fit */
+};
+
 struct config_probe {
   char name[CONFIG_NAME_LEN];
   enum config_probe_kind kind;
@@ -256,6 +261,7 @@ struct config_case {
   struct config_time time;
   struct config_output output;
   struct config_checkpoint checkpoint;
+  struct config_run run;
   struct config_probe *probes;
   int n_probes;
   uint64_t hash;               /* xxh64 of the resolved case (used_case.yaml text) */
@@ -263,7 +269,8 @@ struct config_case {
 
 /* Loads and validates a case. `sets` are "key.path=value" overrides applied
  * before validation. On error returns CORE_ERR_INPUT with err->msg of the form
- * "case.yaml:LINE:COL: key.path: reason" (or "--set key.path=value: reason"). */
+ * "case.yaml:LINE:COL: key.path: reason" (or "--set key.path=value: reason"),
+ * or CORE_ERR_MEMORY (same form) for a mesh grid of absurdly many nodes. */
 int config_load(const char *path, const char *const *sets, int n_sets, struct config_case *out,
                 struct core_err *err);
 
@@ -272,7 +279,7 @@ int config_load(const char *path, const char *const *sets, int n_sets, struct co
 char *config_dump(const struct config_case *c);
 
 /* The resolved case without its run-control keys (time.end, time.max_steps,
- * output.*, checkpoint.*): what a resumed run must keep. Malloc'ed text in
+ * output.*, checkpoint.*, run.*): what a resumed run must keep. Malloc'ed text in
  * config_dump's form. */
 char *config_dump_physics(const struct config_case *c);
 

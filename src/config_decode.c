@@ -11,6 +11,12 @@
 #include "config_priv.h"
 
 #define SHAPE_MAX_DEPTH 64 /* also stops alias cycles such as "&s {union: [*s]}" */
+/* Shapes of a whole case. An alias is decoded again at every use, so 30
+ * nested "{union: [&a X, *a]}" would ask for 2^30 of them: far beyond any
+ * real case (every φ evaluation visits every node; a detailed wall is a
+ * mesh) and refused. Small enough that the node arrays, grown one node at a
+ * time, stay cheap to build even under ASan (whose realloc always copies). */
+#define SHAPE_MAX_COUNT 1000
 #define DEG_TO_RAD (3.14159265358979323846 / 180.0)
 
 /* --- scalar readers --- */
@@ -208,6 +214,8 @@ static int fail_missing(struct config_ctx *ctx, int map, const char *key) {
 /* --- table-driven sections --- */
 
 static void set_default(const struct config_field *f, void *base) {
+  /* all-custom sections (walls) pass no struct: NULL + 0 is undefined in C */
+  if (f->type == FIELD_CUSTOM) return;
   char *p = (char *)base + f->offset;
   switch (f->type) {
   case FIELD_NUM: *(double *)p = f->def; break;
@@ -262,6 +270,7 @@ static int decode_front(struct config_ctx *ctx, int id, const struct config_fiel
 }
 
 static int decode_field(struct config_ctx *ctx, int id, const struct config_field *f, void *base) {
+  if (f->type == FIELD_CUSTOM) return CORE_OK; /* base may be NULL (set_default) */
   char *p = (char *)base + f->offset;
   int status = CORE_OK;
   switch (f->type) {
@@ -471,10 +480,12 @@ static int sample_meshes(struct config_ctx *ctx, struct config_case *c) {
     struct geom_mesh *m = &t->g->mesh[t->mesh];
     const double dx = t->grid_dx > 0.0 ? t->grid_dx : mesh_default_dx(c, m);
     struct core_err e;
-    if (geom_mesh_sample(m, dx, mesh_pad(c, dx), 1, &e) != CORE_OK) {
+    const int rc = geom_mesh_sample(m, dx, mesh_pad(c, dx), 1, &e);
+    if (rc != CORE_OK) {
       config_path_pop(ctx, 0);
       config_path_push(ctx, t->path);
-      return config_fail(ctx, t->id, "%s", e.msg);
+      config_fail(ctx, t->id, "%s", e.msg);
+      return rc; /* CORE_ERR_MEMORY for a grid of absurdly many nodes, refused before it is allocated */
     }
   }
   return CORE_OK;
@@ -563,6 +574,8 @@ static void add_shape_node(struct shape_sink *sink, struct geom_node *node,
 static int decode_shape(struct config_ctx *ctx, int id, struct shape_sink *sink, int *out_node) {
   if (sink->depth >= SHAPE_MAX_DEPTH)
     return config_fail(ctx, id, "shapes nested too deeply (more than %d levels)", SHAPE_MAX_DEPTH);
+  if (++ctx->n_shapes > SHAPE_MAX_COUNT)
+    return config_fail(ctx, id, "more than %d shapes in the case (an alias counts at every use)", SHAPE_MAX_COUNT);
   int status = expect_type(ctx, id, YAML_MAPPING_NODE);
   if (status == CORE_OK) status = check_keys(ctx, id, config_shape_keys);
   enum geom_kind kind = GEOM_BOX;
@@ -1056,6 +1069,10 @@ static int decode_checkpoint(struct config_ctx *ctx, int id, void *arg) {
   return decode_section(ctx, id, &config_checkpoint_section, arg);
 }
 
+static int decode_run(struct config_ctx *ctx, int id, void *arg) {
+  return decode_section(ctx, id, &config_run_section, arg);
+}
+
 static int decode_name(struct config_ctx *ctx, int id, void *arg) {
   struct config_case *c = arg;
   return read_string(ctx, id, c->name, sizeof c->name);
@@ -1084,6 +1101,7 @@ int config_decode(struct config_ctx *ctx, struct config_case *c) {
       {"time", 1, decode_time, offsetof(struct config_case, time)},
       {"output", 1, decode_output, offsetof(struct config_case, output)},
       {"checkpoint", 0, decode_checkpoint, offsetof(struct config_case, checkpoint)},
+      {"run", 0, decode_run, offsetof(struct config_case, run)},
       {"probes", 0, decode_probes, 0},
   };
   yaml_node_t *root = yaml_document_get_root_node(ctx->doc);

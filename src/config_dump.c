@@ -304,6 +304,8 @@ char *config_dump(const struct config_case *c) {
   put_rows(&o, &config_output_section, &c->output, 2, NULL);
   put(&o, "checkpoint:\n");
   put_rows(&o, &config_checkpoint_section, &c->checkpoint, 2, NULL);
+  put(&o, "run:\n");
+  put_rows(&o, &config_run_section, &c->run, 2, NULL);
   put_probes(&o, c);
   return o.s;
 }
@@ -316,6 +318,7 @@ char *config_dump_physics(const struct config_case *c) {
   k.time.max_steps = 0;
   memset(&k.output, 0, sizeof k.output);
   memset(&k.checkpoint, 0, sizeof k.checkpoint);
+  memset(&k.run, 0, sizeof k.run); /* what the run may use of the machine */
   return config_dump(&k);
 }
 

@@ -26,7 +26,7 @@ _Static_assert(sizeof(enum config_probe_kind) == sizeof(int), "enum size");
 #define SECTION(rows) {rows, (int)(sizeof rows / sizeof rows[0])}
 
 const char *const config_top_keys[] = {"name", "gravity", "domain", "walls", "fluid", "grains",
-                                       "coupling", "time", "output", "checkpoint", "probes", NULL};
+                                       "coupling", "time", "output", "checkpoint", "run", "probes", NULL};
 const char *const config_shape_kinds[] = {"box",   "sphere", "cylinder",     "capsule",
                                           "plane", "mesh",   "union",        "intersection",
                                           "difference", NULL};
@@ -108,6 +108,9 @@ static const struct config_field output_rows[] = {
     NUM("log_interval", O, log_interval, 0, 10, BOUND_OPEN, 0, INF, BOUND_NONE),
 };
 #undef O
+static const struct config_field run_rows[] = {
+    NUM("max_memory", struct config_run, max_memory, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
+};
 
 #define CK struct config_checkpoint
 static const struct config_field checkpoint_rows[] = {
@@ -266,6 +269,7 @@ const struct config_section config_time_section = SECTION(time_rows);
 const struct config_section config_coupling_section = SECTION(coupling_rows);
 const struct config_section config_output_section = SECTION(output_rows);
 const struct config_section config_checkpoint_section = SECTION(checkpoint_rows);
+const struct config_section config_run_section = SECTION(run_rows);
 const struct config_section config_domain_section = SECTION(domain_rows);
 const struct config_section config_wall_section = SECTION(wall_rows);
 const struct config_section config_motion_section = SECTION(motion_rows);

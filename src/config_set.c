@@ -8,14 +8,18 @@
 
 #include "config_priv.h"
 
-/* Guards the recursive copy against alias cycles ("&a [*a]"). */
+/* Guard the recursive copy against alias cycles ("&a [*a]") and against
+ * aliases that double at every level ("[&a [&b x, *b], *a]"): the copy
+ * expands every alias. */
 #define SET_MAX_DEPTH 64
+#define SET_MAX_NODES 10000
 
 static int node_count(const yaml_document_t *doc) {
   return (int)(doc->nodes.top - doc->nodes.start);
 }
 
-/* libyaml returns 0 only when out of memory. */
+/* libyaml returns 0 when out of memory or for text that is not UTF-8, which
+ * apply_one refuses before anything is added. */
 static int checked(int id) {
   CORE_ASSERT(id > 0);
   return id;
@@ -26,23 +30,23 @@ static int add_plain_scalar(yaml_document_t *doc, const char *text) {
                                           YAML_PLAIN_SCALAR_STYLE));
 }
 
-static int graft(yaml_document_t *dst, yaml_document_t *src, int id, int depth);
+static int graft(yaml_document_t *dst, yaml_document_t *src, int id, int depth, int *left);
 
-static int graft_sequence(yaml_document_t *dst, yaml_document_t *src, yaml_node_t *n, int depth) {
+static int graft_sequence(yaml_document_t *dst, yaml_document_t *src, yaml_node_t *n, int depth, int *left) {
   int seq = checked(yaml_document_add_sequence(dst, n->tag, n->data.sequence.style));
   for (yaml_node_item_t *it = n->data.sequence.items.start; it < n->data.sequence.items.top; it++) {
-    int item = graft(dst, src, *it, depth + 1);
+    int item = graft(dst, src, *it, depth + 1, left);
     if (!item) return 0;
     CORE_ASSERT(yaml_document_append_sequence_item(dst, seq, item));
   }
   return seq;
 }
 
-static int graft_mapping(yaml_document_t *dst, yaml_document_t *src, yaml_node_t *n, int depth) {
+static int graft_mapping(yaml_document_t *dst, yaml_document_t *src, yaml_node_t *n, int depth, int *left) {
   int map = checked(yaml_document_add_mapping(dst, n->tag, n->data.mapping.style));
   for (yaml_node_pair_t *p = n->data.mapping.pairs.start; p < n->data.mapping.pairs.top; p++) {
-    int key = graft(dst, src, p->key, depth + 1);
-    int value = key ? graft(dst, src, p->value, depth + 1) : 0;
+    int key = graft(dst, src, p->key, depth + 1, left);
+    int value = key ? graft(dst, src, p->value, depth + 1, left) : 0;
     if (!value) return 0;
     CORE_ASSERT(yaml_document_append_mapping_pair(dst, map, key, value));
   }
@@ -50,16 +54,17 @@ static int graft_mapping(yaml_document_t *dst, yaml_document_t *src, yaml_node_t
 }
 
 /* Copies node `id` of src and everything below it into dst; returns the new
- * id, or 0 if the tree is nested deeper than SET_MAX_DEPTH. */
-static int graft(yaml_document_t *dst, yaml_document_t *src, int id, int depth) {
+ * id, or 0 if the tree is nested deeper than SET_MAX_DEPTH or the copy would
+ * exceed *left more nodes (then *left < 0). */
+static int graft(yaml_document_t *dst, yaml_document_t *src, int id, int depth, int *left) {
   yaml_node_t *n = yaml_document_get_node(src, id);
-  if (depth > SET_MAX_DEPTH || !n) return 0;
+  if (depth > SET_MAX_DEPTH || !n || --*left < 0) return 0;
   switch (n->type) {
   case YAML_SCALAR_NODE:
     return checked(yaml_document_add_scalar(dst, n->tag, n->data.scalar.value,
                                             (int)n->data.scalar.length, n->data.scalar.style));
-  case YAML_SEQUENCE_NODE: return graft_sequence(dst, src, n, depth);
-  case YAML_MAPPING_NODE: return graft_mapping(dst, src, n, depth);
+  case YAML_SEQUENCE_NODE: return graft_sequence(dst, src, n, depth, left);
+  case YAML_MAPPING_NODE: return graft_mapping(dst, src, n, depth, left);
   default: return 0;
   }
 }
@@ -81,8 +86,12 @@ static int graft_value(yaml_document_t *doc, const char *spec, const char *text,
   yaml_parser_delete(&parser);
   /* "key=" (nothing after the '=') is an empty scalar, which then fails
    * validation with a message naming the key */
-  *out = yaml_document_get_root_node(&value) ? graft(doc, &value, 1, 0) : add_plain_scalar(doc, "");
+  int left = SET_MAX_NODES;
+  *out = yaml_document_get_root_node(&value) ? graft(doc, &value, 1, 0, &left) : add_plain_scalar(doc, "");
   yaml_document_delete(&value);
+  if (!*out && left < 0)
+    return core_fail(err, CORE_ERR_INPUT, "--set %s: value too large (more than %d nodes with its aliases expanded)",
+                     spec, SET_MAX_NODES);
   if (!*out) return core_fail(err, CORE_ERR_INPUT, "--set %s: value nested too deeply", spec);
   return CORE_OK;
 }
@@ -166,6 +175,26 @@ static int place_value(yaml_document_t *doc, char *key, int value, const char *s
   return CORE_OK;
 }
 
+/* Well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, at most
+ * U+10FFFF): libyaml refuses anything else as a key, and the command line
+ * can carry any bytes. */
+static int valid_utf8(const unsigned char *s) {
+  while (*s) {
+    const unsigned c = *s;
+    const int n = c < 0x80 ? 0 : (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xe ? 2 : (c >> 3) == 0x1e ? 3 : -1;
+    if (n < 0) return 0;
+    unsigned long v = n == 0 ? c : c & (0x3fu >> n);
+    for (int i = 1; i <= n; i++) {
+      if ((s[i] & 0xc0) != 0x80) return 0; /* also stops at the NUL */
+      v = (v << 6) | (s[i] & 0x3fu);
+    }
+    static const unsigned long least[4] = {0, 0x80, 0x800, 0x10000};
+    if (v < least[n] || v > 0x10ffff || (v >= 0xd800 && v <= 0xdfff)) return 0;
+    s += n + 1;
+  }
+  return 1;
+}
+
 /* "a.b.c": non-empty components separated by single dots. */
 static int valid_key_path(const char *key) {
   if (!*key || key[0] == '.' || key[strlen(key) - 1] == '.') return 0;
@@ -174,6 +203,8 @@ static int valid_key_path(const char *key) {
 
 static int apply_one(yaml_document_t *doc, const char *spec, struct config_origin *o,
                      struct core_err *err) {
+  if (!valid_utf8((const unsigned char *)spec))
+    return core_fail(err, CORE_ERR_INPUT, "--set %s: not valid UTF-8", spec);
   const char *eq = strchr(spec, '=');
   if (!eq) return core_fail(err, CORE_ERR_INPUT, "--set %s: expected key.path=value", spec);
   char *key = strndup(spec, (size_t)(eq - spec));

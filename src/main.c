@@ -64,7 +64,7 @@ static void print_help(FILE *f) {
           "       manifest.csv (checksums of every file written)\n"
           "--resume OUTDIR continues the run from the newest checkpoint in OUTDIR (--restart FILE: from\n"
           "       that one), appending to its outputs; only time.end, time.max_steps, output.* and\n"
-          "       checkpoint.* may differ from the case it was started with, unless --force\n"
+          "       checkpoint.*, run.* may differ from the case it was started with, unless --force\n"
           "inspect verifies a checkpoint and lists what it holds (step, time, case hash, blocks)\n"
           "       A run that goes unstable (non-finite state, liquid density outside fluid.density_ratio_min/max\n"
           "       x rho0, grain overlap above grains.max_overlap, a particle through a wall or out of the domain,\n"

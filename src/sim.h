@@ -198,7 +198,7 @@ int sim_run(struct sim *s, const char *outdir, const struct sim_observer *obs, s
  * named on `warn` and skipped). CORE_ERR_INPUT if there is none. */
 int sim_newest_checkpoint(const char *dir, char *path, size_t len, FILE *warn, struct core_err *err);
 /* Whether the case may continue checkpoint r: the same physics (only
- * time.end, time.max_steps, output.* and checkpoint.* may change) and the
+ * time.end, time.max_steps, output.*, checkpoint.* and run.* may change) and the
  * same code version, else CORE_ERR_INPUT listing what changed — unless
  * `force`, which lists it on `report` and goes on. */
 int sim_resume_check(const struct config_case *cfg, struct io_ckpt_reader *r, int force, FILE *report,

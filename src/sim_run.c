@@ -525,7 +525,7 @@ int sim_resume_check(const struct config_case *cfg, struct io_ckpt_reader *r, in
       } else {
         rc = core_fail(err, CORE_ERR_INPUT,
                        "%s: the case differs from the one this checkpoint continues in %d key(s) other than "
-                       "time.end, time.max_steps, output.* and checkpoint.*:\n%sdemsph: pass --force to resume anyway",
+                       "time.end, time.max_steps, output.*, checkpoint.* and run.*:\n%sdemsph: pass --force to resume anyway",
                        r->path, n, diff);
       }
       free(diff);

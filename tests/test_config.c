@@ -745,3 +745,51 @@ Test(config_mesh, errors) {
                     "%s:4:30: walls.0.shape.mesh.size: unknown key (expected one of: file, grid_dx, scale, xxh64)",
                     1);
 }
+
+/* --- inputs scripts/fuzz.sh found (tests/fuzz): each once crashed, leaked
+ * or misbehaved; now each is a clean refusal or a clean load --- */
+
+/* A --set whose key is not UTF-8 tripped an assertion: libyaml refuses such a
+ * scalar, which the loader took for out of memory. */
+Test(config_fuzz, set_key_not_utf8) {
+  const char *sets[] = {"fl\xf7uid.regions.0.shape=x"};
+  expect_error_sets(GOOD("minimal.yaml"), sets, 1, "--set fl\xf7uid.regions.0.shape=x: not valid UTF-8");
+  const char *overlong[] = {"fluid.\xc0\xae=1"}, *surrogate[] = {"\xed\xa0\x80=1"};
+  expect_error_sets(GOOD("minimal.yaml"), overlong, 1, "--set fluid.\xc0\xae=1: not valid UTF-8");
+  expect_error_sets(GOOD("minimal.yaml"), surrogate, 1, "--set \xed\xa0\x80=1: not valid UTF-8");
+  const char *fine[] = {"name=caf\xc3\xa9"};
+  struct config_case c;
+  load_ok(GOOD("minimal.yaml"), fine, 1, &c);
+  cr_expect_str_eq(c.name, "caf\xc3\xa9");
+  config_free(&c);
+}
+
+/* Aliases that double at every level ("{union: [&a X, *a]}" nested 30 deep)
+ * made the loader decode 2^30 shapes: a hang, then out of memory. */
+Test(config_fuzz, alias_bomb_in_the_file) {
+  expect_error(BAD("alias_bomb.yaml"),
+               BAD("alias_bomb.yaml") ":5:181: walls.0.shape.union.0.union.0.union.0.union.0.union.0.union.1."
+                                      "union.1.union.1.union.1.union.1.union.0.union.0.union.0: more than 1000 "
+                                      "shapes in the case (an alias counts at every use)");
+}
+
+/* The same in a --set value: its copy into the document expanded every alias. */
+Test(config_fuzz, alias_bomb_in_a_set) {
+  char spec[4096] = "walls.0.shape=", inner[4000] = "{box: {min: [0, 0, 0], max: [1, 1, 1]}}", next[4000];
+  for (int i = 0; i < 30; i++) {
+    snprintf(next, sizeof next, "{union: [&a%d %s, *a%d]}", i, inner, i);
+    memcpy(inner, next, sizeof inner);
+  }
+  strcat(spec, inner);
+  const char *sets[] = {spec};
+  char expected[4200];
+  snprintf(expected, sizeof expected, "--set %s: value too large (more than 10000 nodes with its aliases expanded)",
+           spec);
+  expect_error_sets(GOOD("minimal.yaml"), sets, 1, expected);
+}
+
+/* A device as the mesh file: reading /dev/zero never ended. */
+Test(config_fuzz, mesh_file_not_regular) {
+  expect_error(BAD("mesh_device.yaml"),
+               BAD("mesh_device.yaml") ":5:20: walls.0.shape.mesh.file: cannot read '/dev/zero': not a regular file");
+}
