@@ -369,8 +369,10 @@ struct ckpt_run {
 static void put_pvd(struct io_ckpt_writer *w, const char *name, const struct io_pvd *p) {
   io_ckpt_begin(w, name, p->n * CKPT_PVD_ENTRY);
   for (size_t i = 0; i < p->n; i++) {
+    char file[256] = {0}; /* the bytes past the name's end too: a checkpoint holds no stray memory */
+    snprintf(file, sizeof file, "%s", p->file[i]);
     io_ckpt_put(w, &p->time[i], 8);
-    io_ckpt_put(w, p->file[i], 256);
+    io_ckpt_put(w, file, sizeof file);
   }
   io_ckpt_end(w);
 }

@@ -7,20 +7,34 @@
 # angle of repose, the active layer and the velocity profile through the centre).
 #   demsph run cases/rotating-tank-dry.yaml -o out/rotating-tank-dry
 #   python3 validation/rotating_tank.py out/rotating-tank-dry out/rotating-tank
-# Other speeds: --set walls.0.motion.angular_velocity=W (rad/s; Fr = W² 0.05 / 9.81)
+# Other speeds: --set walls.0.motion.angular_velocity=W and the same for walls.1 (the
+# end walls) (rad/s; Fr = W² 0.05 / 9.81)
 # with time.end and probes.0.average.{start,end} scaled to four and two turns.
 name: rotating-tank-dry
 gravity: [0, 0, -9.81]
 
 walls:
+  # the drum's mantle (longer than the drum: the end walls close it) and its
+  # two end walls (the faces y = 0 and y = 0.03 of a slab), turning together;
+  # the mantle is rough (the materials' wall values: the bed turns with it),
+  # the end walls smooth as a lab drum's glass or perspex discs
   - name: drum
     shape:
-      cylinder: {p0: [0, 0, 0], p1: [0, 0.03, 0], radius: 0.05}
+      cylinder: {p0: [0, -0.005, 0], p1: [0, 0.035, 0], radius: 0.05}
     motion:
       centre: [0, 0, 0]
       axis: [0, -1, 0]              # the bed's surface rises towards +x
       angular_velocity: 3.14159265358979   # 0.5 rev/s
       spin_up: 0.25
+  - name: ends
+    shape:
+      box: {min: [-0.06, 0, -0.06], max: [0.06, 0.03, 0.06]}
+    motion:                         # the drum's (the study sets both speeds)
+      centre: [0, 0, 0]
+      axis: [0, -1, 0]
+      angular_velocity: 3.14159265358979
+      spin_up: 0.25
+    contact: {friction: 0.2, rolling_friction: 0}   # glass on glass or perspex, smooth
 
 grains:
   model: linear

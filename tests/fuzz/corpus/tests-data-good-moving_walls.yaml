@@ -15,10 +15,14 @@ walls:
       velocity: [0, 0, 0.1]
       start: 0.2
       end: 0.4
+    contact: {friction: 0.1, rolling_friction: 0}   # a smooth lid beside a rough drum
 grains:
   materials:
     - name: glass
       density: 2500
+      friction: 0.4
+      rolling_friction: 0.05
+      wall: {friction: 0.8}
   regions:
     - shape:
         box: {min: [-0.02, 0, -0.04], max: [0.02, 0.03, 0]}
