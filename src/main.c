@@ -220,6 +220,19 @@ static void print_meshes(const struct geom *g) {
   }
 }
 
+/* When checkpoints will be written, and about how large each is (the state's
+ * arrays: what sim_ckpt.c writes). */
+static void print_check_checkpoints(const struct config_case *c, const struct sim *s) {
+  const struct config_checkpoint *k = &c->checkpoint;
+  const double mb = ((double)s->fluid.n_local * (PART_FLUID_N_F64 * 8 + 12) +
+                     (double)s->solid.n_local * (PART_SOLID_N_F64 * 8 + 16 + PART_SOLID_SLOTS * 56 + 24)) / 1e6;
+  printf("checkpoints   about %.1f MB each:", mb);
+  if (k->every_steps > 0) printf(" every %lld steps,", (long long)k->every_steps);
+  if (k->every_seconds > 0) printf(" every %g s of wall time,", k->every_seconds);
+  if (c->time.settle > 0.0 || c->time.settle_liquid > 0.0) printf(" the settled state at t = 0,");
+  printf("%s on SIGINT / SIGTERM; the newest %d kept\n", k->at_end ? " at the end," : "", k->keep);
+}
+
 static void print_check(const struct sim *s) {
   const struct config_case *c = s->cfg;
   printf("case          %s (%s)\n", c->name, c->path);
@@ -234,6 +247,7 @@ static void print_check(const struct sim *s) {
   if (s->coupled) print_check_coupling(s);
   printf("run           to t = %g s: about %.0f steps, output every %g s\n", c->time.end, c->time.end / s->dt,
          c->output.interval);
+  print_check_checkpoints(c, s);
   printf("memory        %.1f MB (%d bytes per liquid particle, %d per grain, + grids)\n",
          (double)sim_bytes(s) / 1e6, PART_FLUID_BYTES, PART_SOLID_BYTES);
   printf("case hash     %016llx\n", (unsigned long long)c->hash);
