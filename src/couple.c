@@ -80,18 +80,27 @@ void couple_free(struct couple *c) {
   free(c->kn);
   free(c->gamma_k);
   free(c->vstar);
-  double *bins[] = {c->bx, c->by, c->bz, c->bv, c->bkn, c->bvx, c->bvy, c->bvz, c->rho};
+  double *bins[] = {c->bx, c->by, c->bz, c->bv, c->brec, c->lrec};
   for (size_t q = 0; q < sizeof bins / sizeof bins[0]; q++) free(bins[q]);
   free(c->mvg);
   free(c->grad_phi);
-  free(c->pm);
-  free(c->vol);
   free(c->gca);
   memset(c, 0, sizeof *c);
 }
 
 size_t couple_bytes(const struct couple *c) {
-  return (c->n_cell + 1) * 4 + c->cap_grain * (4 + 4 + 8 + 8 + 8 + 8 * 8) + c->cap_fluid * 11 * 8;
+  return (c->n_cell + 1) * 4 + c->cap_grain * (4 + 4 + 8 + 8 + 8 + 24 + (4 + COUPLE_BREC) * 8) +
+         c->cap_fluid * (COUPLE_LREC + 1 + 3 + 4) * 8;
+}
+
+/* n doubles on a 64-byte boundary (a record per cache line); the old
+ * contents are not kept: the records are rebuilt at every evaluation. */
+static double *realloc_lines(double *old, size_t n) {
+  free(old);
+  const size_t bytes = (n * sizeof(double) + 63) / 64 * 64;
+  void *q = aligned_alloc(64, bytes ? bytes : 64);
+  if (!q) core_fatal(__FILE__, __func__, __LINE__, "out of memory allocating %zu bytes", bytes);
+  return q;
 }
 
 static void reserve_grains(struct couple *c, size_t n) {
@@ -102,17 +111,16 @@ static void reserve_grains(struct couple *c, size_t n) {
   c->kn = core_realloc(c->kn, n * sizeof *c->kn);
   c->gamma_k = core_realloc(c->gamma_k, n * sizeof *c->gamma_k);
   c->vstar = core_realloc(c->vstar, 3 * n * sizeof *c->vstar);
-  double **bins[] = {&c->bx, &c->by, &c->bz, &c->bv, &c->bkn, &c->bvx, &c->bvy, &c->bvz};
+  double **bins[] = {&c->bx, &c->by, &c->bz, &c->bv};
   for (size_t q = 0; q < sizeof bins / sizeof bins[0]; q++) *bins[q] = core_realloc(*bins[q], n * sizeof(double));
+  c->brec = realloc_lines(c->brec, COUPLE_BREC * n);
   c->cap_grain = n;
 }
 
 static void reserve_fluid(struct couple *c, size_t n) {
   if (n <= c->cap_fluid) return;
-  c->pm = core_realloc(c->pm, n * sizeof *c->pm);
-  c->vol = core_realloc(c->vol, n * sizeof *c->vol);
+  c->lrec = realloc_lines(c->lrec, COUPLE_LREC * n);
   c->mvg = core_realloc(c->mvg, n * sizeof *c->mvg);
-  c->rho = core_realloc(c->rho, n * sizeof *c->rho);
   c->grad_phi = core_realloc(c->grad_phi, 3 * n * sizeof *c->grad_phi);
   c->gca = core_realloc(c->gca, 4 * n * sizeof *c->gca);
   c->cap_fluid = n;
@@ -194,24 +202,40 @@ struct lanes4_ctx {
   double (*acc)[COUPLE_LANES];
 };
 
-/* Φ_a = Σ_k V_k W and ∇Φ_a = Σ_k V_k ∇_a W of hit j (d = x_k − x_a in the buffer). */
-static inline __attribute__((always_inline)) void voidage_terms(const struct couple *c, const struct couple_kern *kk,
-                                                                const struct couple_hits *h, size_t j, int l,
+/* Φ_a = Σ_k V_k W and ∇Φ_a = Σ_k V_k ∇_a W of a hit at r2, d = x_k − x_a,
+ * grain volume v, into lane l. */
+static inline __attribute__((always_inline)) void voidage_terms(const struct couple_kern *kk, double r2, double d0,
+                                                                double d1, double d2, double v, int l,
                                                                 double acc[4][COUPLE_LANES]) {
   double w, f;
-  couple_iact_kernel(kk, h->r2[j], &w, &f);
-  const double v = c->bv[h->idx[j]], vf = -v * f;
+  couple_iact_kernel(kk, r2, &w, &f);
+  const double vf = -v * f;
   acc[0][l] += v * w;
-  acc[1][l] += vf * h->d0[j];
-  acc[2][l] += vf * h->d1[j];
-  acc[3][l] += vf * h->d2[j];
+  acc[1][l] += vf * d0;
+  acc[2][l] += vf * d1;
+  acc[3][l] += vf * d2;
 }
 
+/* Every flush in two passes, as the liquid's sweep (sph.c): the hits' data
+ * gathered into contiguous buffers, then the lane loop over them, which gcc
+ * vectorises (one vector per sum: the lane sums are kept in a local copy
+ * that nothing else can alias). Each lane's sum takes the same terms in the
+ * same order as one hit at a time would. */
 static void voidage_flush(void *ctx, struct couple_hits *h, size_t m) {
   const struct lanes4_ctx *x = ctx;
   const size_t mp = couple_hits_pad(h, m);
+  const double *restrict bv = x->c->bv;
+  const struct couple_kern kk = *x->kk;
+  double v[COUPLE_BUF + COUPLE_LANES];
+  for (size_t j = 0; j < mp; j++) v[j] = bv[h->idx[j]];
+  double acc[4][COUPLE_LANES];
+  memcpy(acc, x->acc, sizeof acc);
   for (size_t j = 0; j < mp; j += COUPLE_LANES)
-    for (int l = 0; l < COUPLE_LANES; l++) voidage_terms(x->c, x->kk, h, j + (size_t)l, l, x->acc);
+    for (int l = 0; l < COUPLE_LANES; l++) {
+      const size_t i = j + (size_t)l;
+      voidage_terms(&kk, h->r2[i], h->d0[i], h->d1[i], h->d2[i], v[i], l, acc);
+    }
+  memcpy(x->acc, acc, sizeof acc);
 }
 
 void couple_voidage(struct couple *c, const struct nbr_grid *g, const struct geom_gamma *gg_c,
@@ -264,29 +288,31 @@ void couple_voidage(struct couple *c, const struct nbr_grid *g, const struct geo
 enum { SH_S, SH_UX, SH_UY, SH_UZ, SH_EPS, SH_P, SH_RHO, SH_FPX, SH_FPY, SH_FPZ, SH_B0X, SH_B0Y, SH_B0Z,
        SH_B1X, SH_B1Y, SH_B1Z, SH_N };
 
-static inline __attribute__((always_inline)) void shepard_terms(const struct couple *c, const struct couple_kern *kk,
-                                                                const struct part_fluid *p, const double gr[3],
-                                                                const struct couple_hits *h, size_t j, int l,
+/* The Shepard terms of hit i of a flush: r[q][i] holds field q of the
+ * liquid particle's record (COUPLE_L_*), mv[i] its m/(nγ_c) (wall only). */
+static inline __attribute__((always_inline)) void shepard_terms(const struct couple_kern *kk, const double gr[3],
+                                                                const struct couple_hits *h,
+                                                                const double (*r)[COUPLE_BUF + COUPLE_LANES],
+                                                                const double *mv, size_t i, int l,
                                                                 double acc[SH_N][COUPLE_LANES], const int wall) {
-  const uint32_t a = h->idx[j];
-  const double d0 = h->d0[j], d1 = h->d1[j], d2 = h->d2[j]; /* x_a − x_k */
+  const double d0 = h->d0[i], d1 = h->d1[i], d2 = h->d2[i]; /* x_a − x_k */
   double w, f;
-  couple_iact_kernel(kk, h->r2[j], &w, &f);
-  const double vw = c->vol[a] * w, rho = c->rho[a];
+  couple_iact_kernel(kk, h->r2[i], &w, &f);
+  const double vw = r[COUPLE_L_VOL][i] * w, rho = r[COUPLE_L_RHO][i];
   const double gd = gr[0] * d0 + gr[1] * d1 + gr[2] * d2;
   acc[SH_S][l] += vw;
-  acc[SH_UX][l] += vw * p->wx[a];
-  acc[SH_UY][l] += vw * p->wy[a];
-  acc[SH_UZ][l] += vw * p->wz[a];
-  acc[SH_EPS][l] += vw * p->eps[a];
-  acc[SH_P][l] += vw * (p->pres[a] - rho * gd);
+  acc[SH_UX][l] += vw * r[COUPLE_L_WX][i];
+  acc[SH_UY][l] += vw * r[COUPLE_L_WY][i];
+  acc[SH_UZ][l] += vw * r[COUPLE_L_WZ][i];
+  acc[SH_EPS][l] += vw * r[COUPLE_L_EPS][i];
+  acc[SH_P][l] += vw * (r[COUPLE_L_PRES][i] - rho * gd);
   acc[SH_RHO][l] += vw * rho;
-  const double pf = c->pm[a] * f;
+  const double pf = r[COUPLE_L_PM][i] * f;
   acc[SH_FPX][l] += pf * d0;
   acc[SH_FPY][l] += pf * d1;
   acc[SH_FPZ][l] += pf * d2;
   if (!wall) return; /* the background pairs serve the wall term only */
-  const double b0 = c->mvg[a] * f, b1 = b0 * gd;
+  const double b0 = mv[i] * f, b1 = b0 * gd;
   acc[SH_B0X][l] += b0 * d0;
   acc[SH_B0Y][l] += b0 * d1;
   acc[SH_B0Z][l] += b0 * d2;
@@ -298,22 +324,38 @@ static inline __attribute__((always_inline)) void shepard_terms(const struct cou
 struct shepard_ctx {
   const struct couple *c;
   const struct couple_kern *kk;
-  const struct part_fluid *p;
   const double *gr;
   double (*acc)[COUPLE_LANES];
   int wall; /* the grain's kernel is cut by a wall: the background pairs too */
 };
 
+static inline __attribute__((always_inline)) void shepard_lanes(const struct shepard_ctx *x,
+                                                                const struct couple_hits *restrict h, size_t mp,
+                                                                const int wall) {
+  /* the hits' records, one cache line each, turned into one buffer per field */
+  const double *restrict rec = x->c->lrec, *restrict mvg = x->c->mvg;
+  double r[COUPLE_LREC][COUPLE_BUF + COUPLE_LANES], mv[COUPLE_BUF + COUPLE_LANES];
+  for (size_t j = 0; j < mp; j++) {
+    const double *ra = rec + COUPLE_LREC * (size_t)h->idx[j];
+    for (int q = 0; q < COUPLE_LREC; q++) r[q][j] = ra[q];
+  }
+  if (wall)
+    for (size_t j = 0; j < mp; j++) mv[j] = mvg[h->idx[j]];
+  const struct couple_kern kk = *x->kk;
+  const double gr[3] = {x->gr[0], x->gr[1], x->gr[2]};
+  double acc[SH_N][COUPLE_LANES];
+  memcpy(acc, x->acc, sizeof acc);
+  for (size_t j = 0; j < mp; j += COUPLE_LANES)
+    for (int l = 0; l < COUPLE_LANES; l++)
+      shepard_terms(&kk, gr, h, (const double(*)[COUPLE_BUF + COUPLE_LANES])r, mv, j + (size_t)l, l, acc, wall);
+  memcpy(x->acc, acc, sizeof acc);
+}
+
 static void shepard_flush(void *ctx, struct couple_hits *h, size_t m) {
   const struct shepard_ctx *x = ctx;
   const size_t mp = couple_hits_pad(h, m);
-  if (x->wall) {
-    for (size_t j = 0; j < mp; j += COUPLE_LANES)
-      for (int l = 0; l < COUPLE_LANES; l++) shepard_terms(x->c, x->kk, x->p, x->gr, h, j + (size_t)l, l, x->acc, 1);
-  } else {
-    for (size_t j = 0; j < mp; j += COUPLE_LANES)
-      for (int l = 0; l < COUPLE_LANES; l++) shepard_terms(x->c, x->kk, x->p, x->gr, h, j + (size_t)l, l, x->acc, 0);
-  }
+  if (x->wall) shepard_lanes(x, h, mp, 1);
+  else shepard_lanes(x, h, mp, 0);
 }
 
 static void grain_shepard(const struct couple *c, const struct nbr_grid *g, const struct part_fluid *p,
@@ -322,7 +364,7 @@ static void grain_shepard(const struct couple *c, const struct nbr_grid *g, cons
   const double x[3] = {s->x[k], s->y[k], s->z[k]};
   double acc[SH_N][COUPLE_LANES] = {{0}};
   /* grains whose kernel a wall cuts also sum the background pairs of their wall term */
-  struct shepard_ctx ctx = {c, &kk, p, c->par.gravity, acc, c->gamma_k[k] < COUPLE_GAMMA_BULK};
+  struct shepard_ctx ctx = {c, &kk, c->par.gravity, acc, c->gamma_k[k] < COUPLE_GAMMA_BULK};
   couple_gather(g, g->start, p->x, p->y, p->z, x, c->par.kern.support, shepard_flush, &ctx);
   for (int q = 0; q < SH_N; q++) sum[q] = couple_lane_sum(acc[q]);
 }
@@ -345,10 +387,17 @@ void couple_grain_forces(struct couple *c, const struct nbr_grid *g, const struc
   reserve_fluid(c, nf);
 #pragma omp parallel for schedule(static)
   for (size_t a = 0; a < nf; a++) {
-    c->mvg[a] = p->mass[a] / (p->dens_eval[a] * c->gca[4 * a]);
-    c->pm[a] = c->mvg[a] * p->pres[a];
-    c->vol[a] = p->mass[a] * p->eps[a] / p->dens_eval[a]; /* m/ρ with ρ = n/ε */
-    c->rho[a] = p->dens_eval[a] / p->eps[a];
+    const double mvg = p->mass[a] / (p->dens_eval[a] * c->gca[4 * a]);
+    double *r = c->lrec + COUPLE_LREC * a;
+    c->mvg[a] = mvg;
+    r[COUPLE_L_VOL] = p->mass[a] * p->eps[a] / p->dens_eval[a]; /* m/ρ with ρ = n/ε */
+    r[COUPLE_L_WX] = p->wx[a];
+    r[COUPLE_L_WY] = p->wy[a];
+    r[COUPLE_L_WZ] = p->wz[a];
+    r[COUPLE_L_EPS] = p->eps[a];
+    r[COUPLE_L_PRES] = p->pres[a];
+    r[COUPLE_L_RHO] = p->dens_eval[a] / p->eps[a];
+    r[COUPLE_L_PM] = mvg * p->pres[a];
   }
   double max_rate = 0.0;
   int64_t wet = 0;
@@ -429,25 +478,38 @@ void couple_grain_forces(struct couple *c, const struct nbr_grid *g, const struc
   c->ext.n_wet = wet;
 }
 
-/* Σ_k K̃_k/S_k W and Σ_k K̃_k/S_k W v_k of hit j. */
-static inline __attribute__((always_inline)) void drag_terms(const struct couple *c, const struct couple_kern *kk,
-                                                             const struct couple_hits *h, size_t j, int l,
-                                                             double acc[4][COUPLE_LANES]) {
-  const uint32_t i = h->idx[j];
+/* Σ_k K̃_k/S_k W and Σ_k K̃_k/S_k W v_k of a hit at r2 with the grain's
+ * record fields r[q][i] (COUPLE_B_*). */
+static inline __attribute__((always_inline)) void drag_terms(const struct couple_kern *kk, double r2,
+                                                             const double (*r)[COUPLE_BUF + COUPLE_LANES], size_t i,
+                                                             int l, double acc[4][COUPLE_LANES]) {
   double w, f;
-  couple_iact_kernel(kk, h->r2[j], &w, &f);
-  const double kw = c->bkn[i] * w;
+  couple_iact_kernel(kk, r2, &w, &f);
+  const double kw = r[COUPLE_B_KN][i] * w;
   acc[0][l] += kw;
-  acc[1][l] += kw * c->bvx[i];
-  acc[2][l] += kw * c->bvy[i];
-  acc[3][l] += kw * c->bvz[i];
+  acc[1][l] += kw * r[COUPLE_B_VX][i];
+  acc[2][l] += kw * r[COUPLE_B_VY][i];
+  acc[3][l] += kw * r[COUPLE_B_VZ][i];
 }
 
 static void drag_flush(void *ctx, struct couple_hits *h, size_t m) {
   const struct lanes4_ctx *x = ctx;
   const size_t mp = couple_hits_pad(h, m);
+  const double *restrict rec = x->c->brec;
+  double r[COUPLE_BREC][COUPLE_BUF + COUPLE_LANES];
+  for (size_t j = 0; j < mp; j++) {
+    const double *ri = rec + COUPLE_BREC * (size_t)h->idx[j];
+    for (int q = 0; q < COUPLE_BREC; q++) r[q][j] = ri[q];
+  }
+  const struct couple_kern kk = *x->kk;
+  double acc[4][COUPLE_LANES];
+  memcpy(acc, x->acc, sizeof acc);
   for (size_t j = 0; j < mp; j += COUPLE_LANES)
-    for (int l = 0; l < COUPLE_LANES; l++) drag_terms(x->c, x->kk, h, j + (size_t)l, l, x->acc);
+    for (int l = 0; l < COUPLE_LANES; l++) {
+      const size_t i = j + (size_t)l;
+      drag_terms(&kk, h->r2[i], (const double(*)[COUPLE_BUF + COUPLE_LANES])r, i, l, acc);
+    }
+  memcpy(x->acc, acc, sizeof acc);
 }
 
 void couple_fluid_forces(struct couple *c, const struct nbr_grid *g, struct part_fluid *p) {
@@ -459,10 +521,11 @@ void couple_fluid_forces(struct couple *c, const struct nbr_grid *g, struct part
 #pragma omp parallel for schedule(static)
   for (size_t i = 0; i < nb; i++) {
     const uint32_t k = c->grain_of[i];
-    c->bkn[i] = c->kn[k];
-    c->bvx[i] = c->vstar[3 * k];
-    c->bvy[i] = c->vstar[3 * k + 1];
-    c->bvz[i] = c->vstar[3 * k + 2];
+    double *r = c->brec + COUPLE_BREC * i;
+    r[COUPLE_B_KN] = c->kn[k];
+    r[COUPLE_B_VX] = c->vstar[3 * k];
+    r[COUPLE_B_VY] = c->vstar[3 * k + 1];
+    r[COUPLE_B_VZ] = c->vstar[3 * k + 2];
   }
   double max_rate = 0.0;
 #pragma omp parallel for schedule(dynamic, 256) reduction(max : max_rate)
@@ -478,7 +541,7 @@ void couple_fluid_forces(struct couple *c, const struct nbr_grid *g, struct part
     }
     const double A = couple_lane_sum(acc[0]);
     const double B[3] = {couple_lane_sum(acc[1]), couple_lane_sum(acc[2]), couple_lane_sum(acc[3])};
-    const double vol = c->vol[a], pm = c->pm[a], *gp = c->grad_phi + 3 * a;
+    const double vol = c->lrec[COUPLE_LREC * a + COUPLE_L_VOL], pm = c->lrec[COUPLE_LREC * a + COUPLE_L_PM], *gp = c->grad_phi + 3 * a;
     const double sum[3] = {pm * gp[0] + vol * (p->wx[a] * A - B[0]), pm * gp[1] + vol * (p->wy[a] * A - B[1]),
                            pm * gp[2] + vol * (p->wz[a] * A - B[2])};
     const double rate = vol * A / p->mass[a];

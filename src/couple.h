@@ -59,6 +59,13 @@ struct couple_extremes {
   int64_t n_wet;        /* grains with liquid around them */
 };
 
+/* doubles per record of the gathers (struct couple: lrec, brec) and the
+ * record fields */
+#define COUPLE_LREC 8
+enum { COUPLE_L_VOL, COUPLE_L_WX, COUPLE_L_WY, COUPLE_L_WZ, COUPLE_L_EPS, COUPLE_L_PRES, COUPLE_L_RHO, COUPLE_L_PM };
+#define COUPLE_BREC 4
+enum { COUPLE_B_KN, COUPLE_B_VX, COUPLE_B_VY, COUPLE_B_VZ };
+
 struct couple {
   struct couple_params par;
   size_t n_cell;        /* cells of the grid the grains were binned on */
@@ -69,13 +76,18 @@ struct couple {
   double *kn;           /* per grain: K̃_k / S_k (S_k = Σ_a V_a W: the Shepard denominator) [kg/s] */
   double *gamma_k;      /* per grain: γ_c at its centre (< 1: the walls cut its kernel) */
   double *vstar;        /* per grain, 3: v + dt F/M, the velocity its drag relaxes from (couple.c) */
-  /* the binned grains' data in bin order (index i of grain_of): position,
-   * volume, and K̃/S and velocity for the liquid's drag gather */
-  double *bx, *by, *bz, *bv, *bkn, *bvx, *bvy, *bvz;
-  double *pm;           /* per liquid particle: m_a p_a / n_a [N m] */
-  double *vol;          /* per liquid particle: V_a = m_a / ρ_a [m^3] */
-  double *rho;          /* per liquid particle: intrinsic density n/ε [kg/m^3] */
-  double *mvg;          /* per liquid particle: m_a / (n_a γ_c,a) [m^3] */
+  /* the binned grains' data in bin order (index i of grain_of): position
+   * and volume (the filter and the voidage gather read them contiguously) */
+  double *bx, *by, *bz, *bv;
+  /* the drag gather's record of bin i, COUPLE_BREC doubles (one 32-byte
+   * half line, aligned): K̃/S, then v* (3) */
+  double *brec;
+  /* the Shepard gather's record of each liquid particle, COUPLE_LREC
+   * doubles (one aligned 64-byte cache line, built per evaluation in the
+   * liquid's cell order): V_a = m_a/ρ_a, w_a (3), ε_a, p_a, ρ_a = n_a/ε_a,
+   * m_a p_a/(n_a γ_c,a) */
+  double *lrec;
+  double *mvg;          /* per liquid particle: m_a / (n_a γ_c,a) [m^3] (wall term only) */
   double *grad_phi;     /* per liquid particle, 3: ∇Φ_a = Σ_k V_k ∇_a W (from couple_voidage) [1] */
   double *gca;          /* per liquid particle, 4: γ_c and ∇γ_c of the coupling kernel */
   size_t cap_grain, cap_fluid;
