@@ -8,6 +8,7 @@
 #include "couple_iact.h"
 
 static const double PI = 3.14159265358979323846;
+_Static_assert(COUPLE_LREC == 8 && COUPLE_BREC == 4, "the gathers' transposes (couple_iact.h) take 8 and 4 fields");
 /* γ_c at or above this: the walls do not cut the grain's kernel */
 #define COUPLE_GAMMA_BULK (1.0 - 1e-9)
 
@@ -335,10 +336,14 @@ static inline __attribute__((always_inline)) void shepard_lanes(const struct she
   /* the hits' records, one cache line each, turned into one buffer per field */
   const double *restrict rec = x->c->lrec, *restrict mvg = x->c->mvg;
   double r[COUPLE_LREC][COUPLE_BUF + COUPLE_LANES], mv[COUPLE_BUF + COUPLE_LANES];
+#if COUPLE_AVX512
+  for (size_t j = 0; j < mp; j += COUPLE_LANES) couple_transpose8(rec, h->idx + j, &r[0][j], COUPLE_BUF + COUPLE_LANES);
+#else
   for (size_t j = 0; j < mp; j++) {
     const double *ra = rec + COUPLE_LREC * (size_t)h->idx[j];
     for (int q = 0; q < COUPLE_LREC; q++) r[q][j] = ra[q];
   }
+#endif
   if (wall)
     for (size_t j = 0; j < mp; j++) mv[j] = mvg[h->idx[j]];
   const struct couple_kern kk = *x->kk;
@@ -497,10 +502,14 @@ static void drag_flush(void *ctx, struct couple_hits *h, size_t m) {
   const size_t mp = couple_hits_pad(h, m);
   const double *restrict rec = x->c->brec;
   double r[COUPLE_BREC][COUPLE_BUF + COUPLE_LANES];
+#if COUPLE_AVX512
+  for (size_t j = 0; j < mp; j += COUPLE_LANES) couple_transpose4(rec, h->idx + j, &r[0][j], COUPLE_BUF + COUPLE_LANES);
+#else
   for (size_t j = 0; j < mp; j++) {
     const double *ri = rec + COUPLE_BREC * (size_t)h->idx[j];
     for (int q = 0; q < COUPLE_BREC; q++) r[q][j] = ri[q];
   }
+#endif
   const struct couple_kern kk = *x->kk;
   double acc[4][COUPLE_LANES];
   memcpy(acc, x->acc, sizeof acc);
