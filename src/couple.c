@@ -179,21 +179,26 @@ static struct couple_kern kern_of(const struct couple *c) {
 /* The gathers' walk: the candidates (positions px, py, pz of a CSR `start`
  * over g's cells) in the strips within `supp` of x, filtered into hit
  * buffers that `flush` sums (into its ctx) whenever one is full and at the
- * end. Returns the number of strips (0: nothing within reach). */
+ * end. Returns the number of non-empty cell rows around x (0: nothing
+ * within reach of its cells; couple_strips). with_d: the hits keep d
+ * (couple_filter). */
 typedef void (*couple_flush_fn)(void *ctx, struct couple_hits *h, size_t m);
-static int couple_gather(const struct nbr_grid *g, const uint32_t *start, const double *px, const double *py,
-                         const double *pz, const double x[3], double supp, couple_flush_fn flush, void *ctx) {
+static inline __attribute__((always_inline)) int couple_gather(const struct nbr_grid *g, const uint32_t *start,
+                                                               const double *px, const double *py, const double *pz,
+                                                               const double x[3], double supp,
+                                                               couple_flush_fn flush, void *ctx, const int with_d) {
   uint32_t begin[COUPLE_MAX_STRIPS], end[COUPLE_MAX_STRIPS];
-  const int ns = couple_strips(g, start, x, supp, begin, end, COUPLE_MAX_STRIPS);
+  int rows;
+  const int ns = couple_strips(g, start, x, supp, begin, end, COUPLE_MAX_STRIPS, &rows);
   struct couple_hits h;
   size_t m = 0;
   for (int st = 0; st < ns; st++)
     for (uint32_t j = begin[st]; j < end[st];) {
-      m = couple_filter(px, py, pz, &j, end[st], x, supp * supp, &h, m);
+      m = couple_filter(px, py, pz, &j, end[st], x, supp * supp, &h, m, with_d);
       if (m + 8 > COUPLE_BUF) flush(ctx, &h, m), m = 0;
     }
   if (m) flush(ctx, &h, m);
-  return ns;
+  return rows;
 }
 
 /* What the liquid side's flushes need: the solver, its kernel and 4 lane sums. */
@@ -254,7 +259,7 @@ void couple_voidage(struct couple *c, const struct nbr_grid *g, const struct geo
      * (m_a p_a/(n_a γ_c,a)) times the latter (couple_fluid_forces) */
     double acc[4][COUPLE_LANES] = {{0}};
     struct lanes4_ctx ctx = {c, &kk, acc};
-    const int ns = couple_gather(g, c->cell_start, c->bx, c->by, c->bz, x, supp, voidage_flush, &ctx);
+    const int ns = couple_gather(g, c->cell_start, c->bx, c->by, c->bz, x, supp, voidage_flush, &ctx, 1);
     double *gp = c->grad_phi + 3 * a;
     gp[0] = couple_lane_sum(acc[1]), gp[1] = couple_lane_sum(acc[2]), gp[2] = couple_lane_sum(acc[3]);
     /* normalised by the particle's own kernel share inside the walls, so that
@@ -370,7 +375,7 @@ static void grain_shepard(const struct couple *c, const struct nbr_grid *g, cons
   double acc[SH_N][COUPLE_LANES] = {{0}};
   /* grains whose kernel a wall cuts also sum the background pairs of their wall term */
   struct shepard_ctx ctx = {c, &kk, c->par.gravity, acc, c->gamma_k[k] < COUPLE_GAMMA_BULK};
-  couple_gather(g, g->start, p->x, p->y, p->z, x, c->par.kern.support, shepard_flush, &ctx);
+  couple_gather(g, g->start, p->x, p->y, p->z, x, c->par.kern.support, shepard_flush, &ctx, 1);
   for (int q = 0; q < SH_N; q++) sum[q] = couple_lane_sum(acc[q]);
 }
 
@@ -543,14 +548,15 @@ void couple_fluid_forces(struct couple *c, const struct nbr_grid *g, struct part
     /* drag pairs K̃_k (V_a W/S_k)(u_a − v_k), summed as V_a (u_a A − B) */
     double acc[4][COUPLE_LANES] = {{0}};
     struct lanes4_ctx ctx = {c, &kk, acc};
-    const int ns = couple_gather(g, c->cell_start, c->bx, c->by, c->bz, x, supp, drag_flush, &ctx);
+    const int ns = couple_gather(g, c->cell_start, c->bx, c->by, c->bz, x, supp, drag_flush, &ctx, 0);
     if (ns == 0) {
       p->cax[a] = p->cay[a] = p->caz[a] = 0.0;
       continue;
     }
     const double A = couple_lane_sum(acc[0]);
     const double B[3] = {couple_lane_sum(acc[1]), couple_lane_sum(acc[2]), couple_lane_sum(acc[3])};
-    const double vol = c->lrec[COUPLE_LREC * a + COUPLE_L_VOL], pm = c->lrec[COUPLE_LREC * a + COUPLE_L_PM], *gp = c->grad_phi + 3 * a;
+    const double *la = c->lrec + COUPLE_LREC * a;
+    const double vol = la[COUPLE_L_VOL], pm = la[COUPLE_L_PM], *gp = c->grad_phi + 3 * a;
     const double sum[3] = {pm * gp[0] + vol * (p->wx[a] * A - B[0]), pm * gp[1] + vol * (p->wy[a] * A - B[1]),
                            pm * gp[2] + vol * (p->wz[a] * A - B[2])};
     const double rate = vol * A / p->mass[a];
