@@ -8,11 +8,96 @@
 
 #include "config.h"
 #include "couple.h"
+#include "couple_iact.h"
 #include "sim.h"
 
 #define BOX DEMSPH_SOURCE_DIR "/tests/cases/couple_box.yaml"
 
 static const double PI = 3.14159265358979323846;
+
+/* The gathers' strips (couple_strips, cut to each row's reach) against the
+ * whole block of rows, filtered by brute force: the same hits (index and r2,
+ * bit for bit) in the same order, and the same count of non-empty rows, for
+ * supports of 1 to 3 cells and points on and near cell faces. */
+Test(couple_strips, cut_rows_keep_every_hit_in_order) {
+  const double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {0.1, 0.08, 0.09}, cell = 0.01;
+  struct nbr_grid g;
+  struct core_err err;
+  cr_assert_eq(nbr_grid_init(&g, lo, hi, cell, &err), CORE_OK);
+  enum { N = 6000 };
+  static double px[N], py[N], pz[N], qx[N], qy[N], qz[N];
+  static uint32_t key[N];
+  uint64_t seed = 12345;
+  for (int i = 0; i < N; i++) { /* uniform points, some exactly on cell faces */
+    double v[3];
+    for (int k = 0; k < 3; k++) {
+      seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+      v[k] = lo[k] + (hi[k] - lo[k]) * (double)(seed >> 11) * 0x1.0p-53;
+      if (i % 7 == k) v[k] = lo[k] + cell * floor(v[k] / cell);
+    }
+    int c[3];
+    cr_assert_eq(nbr_cell_coords(&g, v[0], v[1], v[2], c), 0);
+    key[i] = (uint32_t)nbr_cell_index(&g, c);
+    qx[i] = v[0], qy[i] = v[1], qz[i] = v[2];
+  }
+  /* a CSR over the cells (counting sort, stable) */
+  memset(g.start, 0, (g.n_cell + 1) * sizeof *g.start);
+  for (int i = 0; i < N; i++) g.start[key[i] + 1]++;
+  for (size_t c = 0; c < g.n_cell; c++) g.start[c + 1] += g.start[c];
+  uint32_t *fill = calloc(g.n_cell, sizeof *fill);
+  for (int i = 0; i < N; i++) {
+    const uint32_t at = g.start[key[i]] + fill[key[i]]++;
+    px[at] = qx[i], py[at] = qy[i], pz[at] = qz[i];
+  }
+  free(fill);
+  static struct couple_hits h;
+  static uint32_t want_idx[N], got_idx[N];
+  static double want_r2[N], got_r2[N];
+  long total = 0;
+  for (int q = 0; q < 3000; q++) {
+    const double radius = cell * (1.0 + (q % 5) * 0.5); /* 1 to 3 cells */
+    const double x[3] = {px[(q * 7) % N] + (q % 3 ? 0.0 : 1e-3), py[(q * 7) % N], pz[(q * 7) % N] - (q % 4 ? 0.0 : 2e-3)};
+    uint32_t begin[COUPLE_MAX_STRIPS], end[COUPLE_MAX_STRIPS];
+    int rows;
+    const int ns = couple_strips(&g, g.start, x, radius, begin, end, COUPLE_MAX_STRIPS, &rows);
+    size_t n_got = 0;
+    for (int st = 0; st < ns; st++)
+      for (uint32_t j = begin[st]; j < end[st];) {
+        const size_t m = couple_filter(px, py, pz, &j, end[st], x, radius * radius, &h, 0, 1);
+        for (size_t i = 0; i < m; i++) got_idx[n_got] = h.idx[i], got_r2[n_got++] = h.r2[i];
+      }
+    /* brute force over the block's whole rows */
+    int blo[3], bhi[3];
+    for (int k = 0; k < 3; k++) {
+      blo[k] = (int)((x[k] - radius - g.lo[k]) * g.inv_cell);
+      bhi[k] = (int)((x[k] + radius - g.lo[k]) * g.inv_cell);
+      if (blo[k] < 0) blo[k] = 0;
+      if (bhi[k] > g.nc[k] - 1) bhi[k] = g.nc[k] - 1;
+    }
+    size_t n_want = 0;
+    int want_rows = 0;
+    for (int cz = blo[2]; cz <= bhi[2]; cz++)
+      for (int cy = blo[1]; cy <= bhi[1]; cy++) {
+        const int c0[3] = {blo[0], cy, cz}, c1[3] = {bhi[0], cy, cz};
+        const uint32_t b = g.start[nbr_cell_index(&g, c0)], e = g.start[nbr_cell_index(&g, c1) + 1];
+        want_rows += e > b;
+        for (uint32_t j = b; j < e; j++) {
+          const double d0 = px[j] - x[0], d1 = py[j] - x[1], d2 = pz[j] - x[2];
+          const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+          if (r2 < radius * radius) want_idx[n_want] = j, want_r2[n_want++] = r2;
+        }
+      }
+    cr_assert_eq(rows, want_rows, "query %d: %d rows, want %d", q, rows, want_rows);
+    cr_assert_eq(n_got, n_want, "query %d: %zu hits, want %zu", q, n_got, n_want);
+    for (size_t i = 0; i < n_want; i++) {
+      cr_assert_eq(got_idx[i], want_idx[i], "query %d hit %zu", q, i);
+      cr_assert(memcmp(&got_r2[i], &want_r2[i], sizeof(double)) == 0, "query %d hit %zu: r2", q, i);
+    }
+    total += (long)n_want;
+  }
+  cr_assert_gt(total, 100000);
+  nbr_grid_free(&g);
+}
 
 /* ½ C_D ρ (π d²/4) |s| of a given C_D: the single-sphere K every law must
  * reduce to as ε → 1 (method.md §4). */
