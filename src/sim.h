@@ -11,6 +11,7 @@
 #include "couple.h"
 #include "dem.h"
 #include "geom.h"
+#include "io.h"
 #include "io_ckpt.h"
 #include "nbr.h"
 #include "part.h"
@@ -165,6 +166,13 @@ void sim_ckpt_put(const struct sim *s, struct io_ckpt_writer *w);
  * (not settled: the checkpoint holds the settled state). CORE_ERR_INPUT with
  * a message if it does not fit the case. */
 int sim_ckpt_get(struct sim *s, struct io_ckpt_reader *r, struct core_err *err);
+
+/* --- the fields of the output frames (sim_run.c; the crash files too) --- */
+#define SIM_FRAME_FIELDS_MAX 16
+/* The liquid's and the grains' point fields of a frame into fl (room for
+ * SIM_FRAME_FIELDS_MAX); returns how many (the coupling's only when coupled). */
+int sim_frame_fluid_fields(const struct sim *s, struct io_field *fl);
+int sim_frame_solid_fields(const struct sim *s, struct io_field *fl);
 
 /* --- what is written when a run fails (sim_crash.c) --- */
 /* Writes OUTDIR/crash_STEP_fluid.vtp (liquid) and/or crash_STEP_solid.vtp

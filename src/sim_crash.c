@@ -64,7 +64,7 @@ static int gather_fields(const struct io_field *in, int n_fields, const size_t *
   return nb;
 }
 
-#define CRASH_MAX_FIELDS 16
+#define CRASH_MAX_FIELDS (SIM_FRAME_FIELDS_MAX + 1) /* the frames' and the acceleration */
 
 /* One particle set's neighbourhood: the fields of its normal frame plus
  * `distance`, in PATH. */
@@ -89,51 +89,11 @@ static int write_set(const char *path, const struct sim_failure *f, double r, si
   return rc;
 }
 
-/* The liquid's fields as in sim_run.c's frames (keep the two lists alike). */
+/* The liquid's fields of the frames and the acceleration: what broke is often the force. */
 static int fluid_fields(const struct sim *s, struct io_field *fl) {
   const struct part_fluid *p = &s->fluid;
-  const struct io_field fields[] = {
-      {"id", IO_I64, 1, {p->id, NULL, NULL}, 0},
-      {"velocity", IO_F64, 3, {p->vx, p->vy, p->vz}, 0},
-      {"pressure", IO_F64, 1, {p->pres, NULL, NULL}, 0},
-      {"density", IO_F64, 1, {p->dens, NULL, NULL}, 0},
-      {"mass", IO_F64, 1, {p->mass, NULL, NULL}, 0},
-      {"gamma", IO_F64, 1, {p->gamma, NULL, NULL}, 0},
-      {"wall_distance", IO_F64, 1, {p->phi, NULL, NULL}, 0},
-      {"neighbours", IO_I32, 1, {p->n_nbr, NULL, NULL}, 0},
-      /* with grains; density above is the mixture's n = ε ρ */
-      {"voidage", IO_F64, 1, {p->eps, NULL, NULL}, 0},
-      {"grain_force_accel", IO_F64, 3, {p->cax, p->cay, p->caz}, 0},
-      /* the crash file's own: what broke is often the force */
-      {"acceleration", IO_F64, 3, {p->ax, p->ay, p->az}, 0},
-  };
-  const int n = (int)(sizeof fields / sizeof fields[0]);
-  int k = 0;
-  for (int i = 0; i < n; i++)
-    if (s->coupled || (strcmp(fields[i].name, "voidage") && strcmp(fields[i].name, "grain_force_accel")))
-      fl[k++] = fields[i];
-  return k;
-}
-
-/* The grains' fields as in sim_run.c's frames (keep the two lists alike). */
-static int solid_fields(const struct sim *s, struct io_field *fl) {
-  const struct part_solid *p = &s->solid;
-  const struct io_field fields[] = {
-      {"id", IO_I64, 1, {p->id, NULL, NULL}, 0},
-      {"diameter", IO_F64, 1, {p->diam, NULL, NULL}, 0},
-      {"velocity", IO_F64, 3, {p->vx, p->vy, p->vz}, 0},
-      {"spin", IO_F64, 3, {p->ox, p->oy, p->oz}, 0},
-      {"force", IO_F64, 3, {p->fx, p->fy, p->fz}, 0},
-      {"contacts", IO_I32, 1, {p->n_contact, NULL, NULL}, 0},
-      {"material", IO_I32, 1, {p->mat, NULL, NULL}, 0},
-      /* with liquid (last: left out without it) */
-      {"pressure_force", IO_F64, 3, {p->fpx, p->fpy, p->fpz}, 0},
-      {"drag_force", IO_F64, 3, {p->fdx, p->fdy, p->fdz}, 0},
-      {"voidage", IO_F64, 1, {p->eps, NULL, NULL}, 0},
-      {"liquid_velocity", IO_F64, 3, {p->ulx, p->uly, p->ulz}, 0},
-  };
-  const int n = (int)(sizeof fields / sizeof fields[0]) - (s->coupled ? 0 : 4);
-  memcpy(fl, fields, (size_t)n * sizeof *fl);
+  int n = sim_frame_fluid_fields(s, fl);
+  fl[n++] = (struct io_field){"acceleration", IO_F64, 3, {p->ax, p->ay, p->az}, 0};
   return n;
 }
 
@@ -154,7 +114,7 @@ int sim_crash_write(const struct sim *s, const struct sim_failure *f, const char
       rc = write_set(path, f, r, p->n_local, p->x, p->y, p->z, fl, fluid_fields(s, fl), comment, err);
     } else {
       const struct part_solid *p = &s->solid;
-      rc = write_set(path, f, r, p->n_local, p->x, p->y, p->z, fl, solid_fields(s, fl), comment, err);
+      rc = write_set(path, f, r, p->n_local, p->x, p->y, p->z, fl, sim_frame_solid_fields(s, fl), comment, err);
     }
     if (!rc && len < names_len)
       len += (size_t)snprintf(names + len, names_len - len, "%s%s", len ? ", " : "", name);

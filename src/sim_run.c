@@ -97,7 +97,7 @@ static int write_points(const struct sim *s, struct run_out *o, const char *pref
   return rc ? rc : io_pvd_add(pvd, s->t, name, err);
 }
 
-static int write_frame(const struct sim *s, struct run_out *o, struct core_err *err) {
+int sim_frame_fluid_fields(const struct sim *s, struct io_field *fl) {
   const struct part_fluid *p = &s->fluid;
   const struct io_field fields[] = {
       {"id", IO_I64, 1, {p->id, NULL, NULL}, 0},
@@ -112,11 +112,13 @@ static int write_frame(const struct sim *s, struct run_out *o, struct core_err *
       {"voidage", IO_F64, 1, {p->eps, NULL, NULL}, 0},
       {"grain_force_accel", IO_F64, 3, {p->cax, p->cay, p->caz}, 0},
   };
-  const int n_fields = (int)(sizeof fields / sizeof fields[0]) - (s->coupled ? 0 : 2);
-  return write_points(s, o, "fluid", &o->pvd, p->n_local, p->x, p->y, p->z, fields, n_fields, err);
+  const int n = (int)(sizeof fields / sizeof fields[0]) - (s->coupled ? 0 : 2);
+  CORE_ASSERT(n <= SIM_FRAME_FIELDS_MAX);
+  memcpy(fl, fields, (size_t)n * sizeof *fl);
+  return n;
 }
 
-static int write_solid_frame(const struct sim *s, struct run_out *o, struct core_err *err) {
+int sim_frame_solid_fields(const struct sim *s, struct io_field *fl) {
   const struct part_solid *p = &s->solid;
   const struct io_field fields[] = {
       {"id", IO_I64, 1, {p->id, NULL, NULL}, 0},
@@ -132,7 +134,23 @@ static int write_solid_frame(const struct sim *s, struct run_out *o, struct core
       {"voidage", IO_F64, 1, {p->eps, NULL, NULL}, 0},
       {"liquid_velocity", IO_F64, 3, {p->ulx, p->uly, p->ulz}, 0},
   };
-  const int n_fields = (int)(sizeof fields / sizeof fields[0]) - (s->coupled ? 0 : 4);
+  const int n = (int)(sizeof fields / sizeof fields[0]) - (s->coupled ? 0 : 4);
+  CORE_ASSERT(n <= SIM_FRAME_FIELDS_MAX);
+  memcpy(fl, fields, (size_t)n * sizeof *fl);
+  return n;
+}
+
+static int write_frame(const struct sim *s, struct run_out *o, struct core_err *err) {
+  const struct part_fluid *p = &s->fluid;
+  struct io_field fields[SIM_FRAME_FIELDS_MAX];
+  const int n_fields = sim_frame_fluid_fields(s, fields);
+  return write_points(s, o, "fluid", &o->pvd, p->n_local, p->x, p->y, p->z, fields, n_fields, err);
+}
+
+static int write_solid_frame(const struct sim *s, struct run_out *o, struct core_err *err) {
+  const struct part_solid *p = &s->solid;
+  struct io_field fields[SIM_FRAME_FIELDS_MAX];
+  const int n_fields = sim_frame_solid_fields(s, fields);
   return write_points(s, o, "solid", &o->solid_pvd, p->n_local, p->x, p->y, p->z, fields, n_fields, err);
 }
 
