@@ -115,3 +115,38 @@ double kernel_halfspace(const struct kernel *k, double d) {
   double half = 2.0 * KERNEL_PI * kernel_sigma_h3(k->kind) * inner;
   return d >= 0.0 ? 0.5 + half : 0.5 - half;
 }
+
+/* 10-point Gauss–Legendre on [-1, 1] (Abramowitz & Stegun 25.4.30). */
+static const double GL10_X[5] = {0.1488743389816312, 0.4333953941292472, 0.6794095682990244, 0.8650633666889845,
+                                 0.9739065285171717};
+static const double GL10_W[5] = {0.2955242247147529, 0.2692667193099963, 0.2190863625159820, 0.1494513491505806,
+                                 0.0666713443086881};
+
+/* ∫_lo^hi F(r) r (r³ − d³) / (r² + η²) dr, the integrand smooth on [lo, hi]:
+ * 8 sub-intervals of 10 points (1/(r² + η²) varies fast near r = η). */
+static double wall_viscosity_piece(const struct kernel *k, double d, double eta2, double lo, double hi) {
+  const int n_sub = 8;
+  const double d3 = d * d * d, len = (hi - lo) / n_sub;
+  double s = 0.0;
+  for (int j = 0; j < n_sub; j++) {
+    const double mid = lo + (j + 0.5) * len, half = 0.5 * len;
+    for (int i = 0; i < 5; i++)
+      for (int sign = -1; sign <= 1; sign += 2) {
+        const double r = mid + sign * half * GL10_X[i];
+        s += half * GL10_W[i] * kernel_f(k, r) * r * (r * r * r - d3) / (r * r + eta2);
+      }
+  }
+  return s;
+}
+
+double kernel_wall_viscosity(const struct kernel *k, double d, double eta2) {
+  if (d < 0.0) d = 0.0;
+  if (d >= k->support) return 0.0;
+  /* the cubic spline's F has a kink at r = h: one rule per piece */
+  double s;
+  if (k->kind == KERNEL_CUBIC_SPLINE && d < k->h)
+    s = wall_viscosity_piece(k, d, eta2, d, k->h) + wall_viscosity_piece(k, d, eta2, k->h, k->support);
+  else
+    s = wall_viscosity_piece(k, d, eta2, d, k->support);
+  return -2.0 * KERNEL_PI / 3.0 * s;
+}

@@ -71,5 +71,13 @@ double kernel_halfspace(const struct kernel *k, double d);
 /* d/dd of kernel_halfspace: 2π ∫_{|d|}^{2h} W(r) r dr (the kernel's integral
  * over the plane at distance d). */
 double kernel_halfspace_deriv(const struct kernel *k, double d);
+/* The artificial viscosity's share of the half space beyond a flat wall at
+ * distance d >= 0 from the kernel centre:
+ *   A(d) = −∫_{s > d} F(r) s² / (r² + η²) dV = −(2π/3) ∫_d^{2h} F(r) r (r³ − d³) / (r² + η²) dr,
+ * s the distance from the centre normal to the wall (A >= 0, [1/m^2]). A
+ * particle approaching the wall at the normal speed u_n < 0 feels the wall's
+ * mirror of Monaghan's pair viscosity as −α c h A(d) u_n n (sph.c). By
+ * Gauss–Legendre quadrature (set-up only: sph.c tabulates it). */
+double kernel_wall_viscosity(const struct kernel *k, double d, double eta2);
 
 #endif

@@ -157,6 +157,7 @@ static int choose_sound_speed(struct sim *s, struct core_err *err) {
   }
   s->sph.eos_b = cfg->fluid.density * s->sph.c0 * s->sph.c0 / cfg->fluid.eos_gamma;
   s->sph.barrier_push = cfg->fluid.wall_barrier_strength * s->sph.c0 * s->sph.c0 / cfg->fluid.dx;
+  sph_tabulate_walls(&s->sph);
   return CORE_OK;
 }
 

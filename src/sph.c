@@ -139,6 +139,23 @@ void sph_density_summation(const struct sph_params *prm, const struct nbr_grid *
   }
 }
 
+void sph_tabulate_walls(struct sph_params *prm) {
+  const double h = prm->kern.h, eta2 = 0.01 * h * h; /* η² as in the pair term (sph_forces) */
+  for (int j = 0; j <= SPH_WALL_AV_N; j++) {
+    const double phi = prm->kern.support * j / SPH_WALL_AV_N;
+    prm->wall_av[j] = prm->alpha * prm->c0 * h * kernel_wall_viscosity(&prm->kern, phi, eta2);
+  }
+}
+
+/* α c0 h A(φ), linear between the table's entries (0 beyond the support). */
+static inline double wall_viscosity(const struct sph_params *prm, double phi) {
+  const double u = fmax(phi, 0.0) * prm->kern.inv_h * (0.5 * SPH_WALL_AV_N);
+  if (!(u < SPH_WALL_AV_N)) return 0.0;
+  const int j = (int)u;
+  const double f = u - j;
+  return (1.0 - f) * prm->wall_av[j] + f * prm->wall_av[j + 1];
+}
+
 /* Hydrostatic density as a function of q = g·Δx about density ρ:
  * dρ/dq = ρ/c² = k1 with c² = c0² (ρ/ρ0)^(γ−1), and d²ρ/dq² = (2 − γ) k1²/ρ. */
 static void hydrostatic_expansion(const struct sph_params *prm, double rho, double *k1, double *k2) {
@@ -191,6 +208,23 @@ static inline void wall_terms(const struct sph_params *prm, const struct part_fl
     t->pressure[0] += push * p->nx[a];
     t->pressure[1] += push * p->ny[a];
     t->pressure[2] += push * p->nz[a];
+  }
+  /* The wall's share of the artificial viscosity: a particle moving towards
+   * a wall feels what Monaghan's pair term would give it from the wall's
+   * mirror particles, −α c0 h A(φ) u_n n / γ (kernel_wall_viscosity), as every
+   * other pair sum has its wall completion here. Without it nothing damps
+   * the wall layers' normal oscillation (the wall-particle codes have it
+   * from their wall particles): a tank at rest rang up from its vertical
+   * edges at the free surface and reached 1 m/s within 0.5 s once the wall
+   * barrier had removed the guard's clamps. Normal only: the tangential part
+   * is the no-slip shear's (below). */
+  const double wn[3] = {p->wx[a] - p->uwx[a], p->wy[a] - p->uwy[a], p->wz[a] - p->uwz[a]};
+  const double u_n = wn[0] * p->nx[a] + wn[1] * p->ny[a] + wn[2] * p->nz[a];
+  if (u_n < 0.0) {
+    const double av = -wall_viscosity(prm, p->phi[a]) * u_n * inv_gamma;
+    t->pressure[0] += av * p->nx[a];
+    t->pressure[1] += av * p->ny[a];
+    t->pressure[2] += av * p->nz[a];
   }
   t->support[0] = p->wsx[a] * inv_gamma;
   t->support[1] = p->wsy[a] * inv_gamma;

@@ -13,6 +13,9 @@
 #include "nbr.h"
 #include "part.h"
 
+/* Entries of the wall viscosity's table over φ in [0, 2h] (sph_params). */
+#define SPH_WALL_AV_N 256
+
 struct sph_params {
   struct kernel kern;    /* kernel and smoothing length h */
   double dx;             /* initial particle spacing [m] */
@@ -31,7 +34,13 @@ struct sph_params {
   double barrier;        /* reach of the wall barrier [m] (0: off; sph.c, wall_terms) */
   double barrier_push;   /* its push at the wall, κ c0²/Δx per unit mass [m/s²] (set with c0) */
   int coupled;           /* 1: grains present: the voidage ε of each particle enters (method.md §2-§3) */
+  /* α c0 h A(φ) at φ = j 2h / SPH_WALL_AV_N: the artificial viscosity's wall
+   * completion (kernel_wall_viscosity; sph_tabulate_walls) [1/s] */
+  double wall_av[SPH_WALL_AV_N + 1];
 };
+
+/* Fills prm->wall_av from the kernel, α and c0 (after both are set). */
+void sph_tabulate_walls(struct sph_params *prm);
 
 /* Wall distance, normal, γ, ∇γ and the hydrostatic wall support Mᵀg of owned
  * particles from the walls' γ field. */

@@ -26,10 +26,11 @@ static double kinetic_energy(const struct part_fluid *p) {
   return ke;
 }
 
-Test(hydrostatic, tank_at_rest_for_one_second, .timeout = 1200) {
+/* The tank for 1 s after its settling stage (`sets`: overrides of the case). */
+static void stand_one_second(const char *what, const char *const *sets, int n_sets) {
   struct config_case c;
   struct core_err err;
-  cr_assert_eq(config_load(CASE_PATH, NULL, 0, &c, &err), CORE_OK, "%s", err.msg);
+  cr_assert_eq(config_load(CASE_PATH, sets, n_sets, &c, &err), CORE_OK, "%s", err.msg);
   struct sim s;
   cr_assert_eq(sim_setup(&s, &c, &err), CORE_OK, "%s", err.msg);
   cr_assert_eq(sim_settle(&s, &err), CORE_OK, "%s", err.msg); /* the case's time.settle */
@@ -46,8 +47,8 @@ Test(hydrostatic, tank_at_rest_for_one_second, .timeout = 1200) {
     if (s.t <= 0.5) ke_mid = ke;
   }
   const double ke_end = kinetic_energy(&s.fluid);
-  cr_log_info("hydrostatic: ke peak %.3g J, at 0.5 s %.3g J, at 1 s %.3g J; clamps %llu (%llu after 0.1 s)", ke_peak,
-              ke_mid, ke_end, (unsigned long long)s.wall_clamps, (unsigned long long)(s.wall_clamps - clamps_at_01));
+  cr_log_info("hydrostatic, %s: ke peak %.3g J, at 0.5 s %.3g J, at 1 s %.3g J; clamps %llu (%llu after 0.1 s)", what,
+              ke_peak, ke_mid, ke_end, (unsigned long long)s.wall_clamps, (unsigned long long)(s.wall_clamps - clamps_at_01));
   cr_assert_lt(ke_end, ke_mid, "kinetic energy must decay");
   cr_assert_lt(ke_mid, ke_peak, "kinetic energy must decay");
   cr_expect_eq(s.wall_clamps - clamps_at_01, 0, "wall clamps after 0.1 s: %llu",
@@ -70,7 +71,7 @@ Test(hydrostatic, tank_at_rest_for_one_second, .timeout = 1200) {
   double mean = 0.0;
   for (size_t a = 0; a < p->n_local; a++)
     if (p->z[a] <= H - 3 * h) mean += fabs(p->pres[a] - rho0 * g * (H - p->z[a])) / (rho0 * g * (H - p->z[a]));
-  cr_log_info("hydrostatic: worst relative pressure error %.4f, mean %.4f over %zu particles", worst,
+  cr_log_info("hydrostatic, %s: worst relative pressure error %.4f, mean %.4f over %zu particles", what, worst,
               mean / (double)checked, checked);
   cr_assert_gt(checked, p->n_local / 2);
 #ifdef HYDROSTATIC_OPEN
@@ -78,4 +79,17 @@ Test(hydrostatic, tank_at_rest_for_one_second, .timeout = 1200) {
 #endif
   sim_free(&s);
   config_free(&c);
+}
+
+Test(hydrostatic, tank_at_rest_for_one_second, .timeout = 1200) { stand_one_second("settled", NULL, 0); }
+
+/* The same tank released straight from its lattice (no settling stage): the
+ * release rings, and the ringing must decay as well. Until the wall's share
+ * of the artificial viscosity (sph.c, wall_terms) it did not: the wall layers'
+ * normal oscillation grew from the vertical edges and reached 1.4 m/s and
+ * 13 418 clamps by t = 1 s (0.7.0); the settling stage had only hidden it
+ * for a while (a deeper tank, 30 layers of Δx = 4 mm, grew after 0.9 s). */
+Test(hydrostatic, tank_released_from_its_lattice, .timeout = 1200) {
+  const char *sets[] = {"time.settle=0"};
+  stand_one_second("from the lattice", sets, 1);
 }
