@@ -187,8 +187,14 @@ static inline void wall_terms(const struct sph_params *prm, const struct part_fl
    * the floor layer of an edge without its ρgφ support: −3 m/s²).
    * Known weakness: on a lattice the pair sum's zero-order part misses the
    * continuum ∇γ by 4-18 % in the first two layers (docs/physics-notes.md).
-   * With grains the term is ε(p_a + p_w)∇γ/(γ n) (model A: ε∇p/n = ∇p/ρ). */
-  const double wall_p = 2.0 * eps * p->pres[a] * inv_gamma / rho;
+   * With grains the term is ε(p_a + p_w)∇γ/(γ n) (model A: ε∇p/n = ∇p/ρ).
+   * The wall does not pull (p_a ≥ 0 here, since 0.8): a wall holds no
+   * tension, and with the Tait pressure's −28 kPa of a splash particle
+   * that has spread thin (few neighbours, n ≈ 0.5 ρ0) the term sucked it
+   * into the wall, where it compressed, shot out and thinned again — rattling
+   * in corners until the density guard stopped the run; the guard clamped
+   * 1.8 million times in the water dam break of the main job, now 37 000. */
+  const double wall_p = 2.0 * eps * fmax(p->pres[a], 0.0) * inv_gamma / rho;
   for (int k = 0; k < 3; k++) t->pressure[k] = wall_p * gg[k];
   /* The wall barrier: within `barrier` (0.45 Δx) of a wall a push along the
    * wall normal, κ c0²/Δx (1 − φ/barrier)², about the pressure gradient that

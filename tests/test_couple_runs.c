@@ -165,15 +165,31 @@ Test(couple_archimedes, on_the_floor, .timeout = 900) {
 }
 
 /* A grain of the liquid's own density stays put: drift < 1 % of d over 1 s
- * (issue 4). Open: it follows the liquid's own slow flow in a tank at rest
- * (issue 2): 3.2 mm over 1 s (5.8 mm before the voidage's wall gap of 0.7). */
+ * (issue 4). The liquid's density where the grain is: the weakly
+ * compressible liquid is denser at depth by g depth / c0² (0.25 % here,
+ * sim.c set_initial_density), so a grain of ρ0 would be buoyant by that and
+ * rise at mm/s; it gets the liquid's hydrostatic (Tait) density at its
+ * centre, as the Archimedes test above weighs it. Open: it still rises,
+ * 2.3 mm over 1 s (docs/physics-notes.md): the bound asks the buoyancy to
+ * balance the weight to ~1e-5 in water, the Archimedes tests meet it to
+ * 1-2 %. */
 Test(couple_archimedes, neutral_grain_stays_put, .timeout = 1200) {
   const char *sets[] = {"grains.materials.0.density=1000", "grains.regions.0.shape.box.min=[0.0385, 0.0385, 0.0585]",
                         "grains.regions.0.shape.box.max=[0.0415, 0.0415, 0.0615]", "time.end=1.0"};
   struct config_case c;
   struct sim s;
-  setup(SPHERE, &c, &s, sets, 4);
+  struct core_err err;
+  cr_assert_eq(config_load(SPHERE, sets, 4, &c, &err), CORE_OK, "%s", err.msg);
+  cr_assert_eq(sim_setup(&s, &c, &err), CORE_OK, "%s", err.msg);
+  cr_assert_eq(s.solid.n_local, 1);
   const double x0[3] = {s.solid.x[0], s.solid.y[0], s.solid.z[0]}, d = s.solid.diam[0];
+  /* the liquid's density at the grain's centre, below the free surface at 0.12 m */
+  const double depth = 0.12 - x0[2], gm1 = c.fluid.eos_gamma - 1.0;
+  const double rho = c.fluid.density * pow(1.0 + gm1 * G * depth / (s.sph.c0 * s.sph.c0), 1.0 / gm1);
+  const double scale = rho * PI / 6.0 * d * d * d / s.solid.mass[0];
+  s.solid.mass[0] *= scale, s.solid.inertia[0] *= scale;
+  cr_log_info("neutral grain: density %.5g kg/m^3 (the liquid's at its depth)", rho);
+  cr_assert_eq(sim_settle(&s, &err), CORE_OK, "%s", err.msg);
   struct sim_failure fail;
   double drift = 0.0;
   while (s.t < 1.0 - 1e-12) {
