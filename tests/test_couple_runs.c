@@ -62,8 +62,8 @@ static inline double ode_speed(enum couple_drag law, double d, double rho_s, dou
  * instants on the way against the law's ODE within 3 % of the terminal speed
  * ("the approach to terminal velocity follows the drag law too"). The slip is
  * what the law governs; the fall speed differs from it by the liquid the
- * sphere drags along in its kernel (logged: +4 % at Re = 0.1, a known cost of
- * unresolved coupling with h_c = 6 d; docs/physics-notes.md). */
+ * sphere drags along in its kernel (logged; with 0.8 the fall speed is within
+ * 0.8 % of v_t at all three Re, docs/physics-notes.md). */
 static inline void settle_at(double mu, double t_end, const char *law_name, enum couple_drag law) {
   char set_mu[64], set_end[64], set_law[64];
   snprintf(set_mu, sizeof set_mu, "fluid.viscosity=%.17g", mu);

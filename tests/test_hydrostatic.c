@@ -3,7 +3,7 @@
  * Issue 2's checks: kinetic energy decaying, no particle outside the walls,
  * zero wall clamps after the first 0.1 s (met since the wall barrier of 0.6:
  * in the suite), and the pressure within 2 % of ρ0 g (H − z) below the top 3h
- * layer — not met yet for the worst particle (4.5 %, 3.7 % from the lattice; docs/physics-notes.md):
+ * layer — not met yet for the worst particle (4.9 %, 5.0 % from the lattice; docs/physics-notes.md):
  * that bound is checked only by test_hydrostatic_open.c (label "open", the
  * same run with HYDROSTATIC_OPEN), and stays the issue's.
  * Reference: hydrostatics, p = ρ0 g (H − z), with H the free-surface level;
