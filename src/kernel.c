@@ -4,7 +4,9 @@
  * Both kernels are piecewise polynomials in q = r/h, W = sigma * w(q). Every
  * integral γ needs is a moment ∫ q^m w(q) dq over an interval, which is
  * evaluated exactly from the polynomial coefficients: no quadrature, no
- * tables, accurate to round-off. */
+ * tables, accurate to round-off. The one exception is the artificial
+ * viscosity's wall weight (kernel_wall_viscosity), whose 1/(r² + η²) is not
+ * polynomial: Gauss–Legendre, at set-up only. */
 #include "kernel.h"
 
 #include "core.h"

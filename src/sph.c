@@ -224,8 +224,10 @@ static inline void wall_terms(const struct sph_params *prm, const struct part_fl
    * edges at the free surface and reached 1 m/s within 0.5 s once the wall
    * barrier had removed the guard's clamps. Normal only: the tangential part
    * is the no-slip shear's (below). */
-  const double wn[3] = {p->wx[a] - p->uwx[a], p->wy[a] - p->uwy[a], p->wz[a] - p->uwz[a]};
-  const double u_n = wn[0] * p->nx[a] + wn[1] * p->ny[a] + wn[2] * p->nz[a];
+  /* the velocity relative to the wall and its normal part: shared with the shear below */
+  const double w[3] = {p->wx[a] - p->uwx[a], p->wy[a] - p->uwy[a], p->wz[a] - p->uwz[a]};
+  const double n[3] = {p->nx[a], p->ny[a], p->nz[a]};
+  const double u_n = vec3_dot(w, n);
   if (u_n < 0.0) {
     const double av = -wall_viscosity(prm, p->phi[a]) * u_n * inv_gamma;
     t->pressure[0] += av * p->nx[a];
@@ -248,12 +250,9 @@ static inline void wall_terms(const struct sph_params *prm, const struct part_fl
    * pair sums' own precision. (Until 0.4 the term was μ (u − u_w)_t |∇γ| /
    * (γ ρ d): the liquid in a turning drum lagged its wall by 12 %, and by 3 %
    * with 2μ|∇γ|.) With grains the weights (ε_a + ε_b)/2 are in S. */
-  const double w[3] = {p->wx[a] - p->uwx[a], p->wy[a] - p->uwy[a], p->wz[a] - p->uwz[a]};
-  const double n[3] = {p->nx[a], p->ny[a], p->nz[a]};
-  const double un = vec3_dot(w, n);
   const double d = fmax(p->phi[a], 0.5 * prm->dx);
   const double c = 2.0 * prm->mu * ns * inv_gamma / (rho_i * d);
-  for (int k = 0; k < 3; k++) t->shear[k] = c * (w[k] - un * n[k]);
+  for (int k = 0; k < 3; k++) t->shear[k] = c * (w[k] - u_n * n[k]);
 }
 
 /* Wall terms of particle a, added after the neighbour sums. */

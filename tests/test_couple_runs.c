@@ -106,6 +106,13 @@ Test(couple_settle, intermediate_re_10, .timeout = 900) { settle_at(0.02, 0.12, 
 Test(couple_settle, inertial_re_500, .timeout = 900) { settle_at(1e-3, 0.25, "schiller-naumann", COUPLE_DRAG_SCHILLER_NAUMANN); }
 #endif
 
+/* The liquid's hydrostatic (Tait) density at height z below its free surface
+ * at 0.12 m (sim.c, set_initial_density): what a grain at z displaces. */
+static double liquid_density_at(const struct config_case *c, const struct sim *s, double z) {
+  const double depth = 0.12 - z, gm1 = c->fluid.eos_gamma - 1.0;
+  return c->fluid.density * pow(1.0 + gm1 * G * depth / (s->sph.c0 * s->sph.c0), 1.0 / gm1);
+}
+
 /* Archimedes: a grain held fixed (velocity zeroed, put back after every
  * step) in liquid at rest feels ρ V g upward within 2 % (issue 4), in the
  * bulk, on the floor and in a corner where the walls cut its kernel. The mean
@@ -126,11 +133,7 @@ static inline void hold_and_weigh(const char *where, const char *box_min, const 
     cr_assert_eq(sim_step(&s, c.time.end - s.t, &fail), CORE_OK, "%s", fail.cause);
     s.solid.x[0] = x0[0], s.solid.y[0] = x0[1], s.solid.z[0] = x0[2];
     s.solid.vx[0] = s.solid.vy[0] = s.solid.vz[0] = 0.0;
-    /* ρ at the grain: the liquid's hydrostatic (Tait) density at its depth
-     * below the free surface at 0.12 m (sim.c, set_initial_density) */
-    const double depth = 0.12 - x0[2], gm1 = c.fluid.eos_gamma - 1.0;
-    const double rho = c.fluid.density * pow(1.0 + gm1 * G * depth / (s.sph.c0 * s.sph.c0), 1.0 / gm1);
-    const double buoy = rho * vol * G;
+    const double buoy = liquid_density_at(&c, &s, x0[2]) * vol * G;
     const double rel = s.solid.fpz[0] / buoy - 1.0;
     sum += rel;
     n++;
@@ -183,9 +186,7 @@ Test(couple_archimedes, neutral_grain_stays_put, .timeout = 1200) {
   cr_assert_eq(sim_setup(&s, &c, &err), CORE_OK, "%s", err.msg);
   cr_assert_eq(s.solid.n_local, 1);
   const double x0[3] = {s.solid.x[0], s.solid.y[0], s.solid.z[0]}, d = s.solid.diam[0];
-  /* the liquid's density at the grain's centre, below the free surface at 0.12 m */
-  const double depth = 0.12 - x0[2], gm1 = c.fluid.eos_gamma - 1.0;
-  const double rho = c.fluid.density * pow(1.0 + gm1 * G * depth / (s.sph.c0 * s.sph.c0), 1.0 / gm1);
+  const double rho = liquid_density_at(&c, &s, x0[2]);
   const double scale = rho * PI / 6.0 * d * d * d / s.solid.mass[0];
   s.solid.mass[0] *= scale, s.solid.inertia[0] *= scale;
   cr_log_info("neutral grain: density %.5g kg/m^3 (the liquid's at its depth)", rho);

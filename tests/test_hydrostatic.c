@@ -26,7 +26,7 @@ static double kinetic_energy(const struct part_fluid *p) {
   return ke;
 }
 
-/* The tank for 1 s after its settling stage (`sets`: overrides of the case). */
+/* The tank for 1 s after the case's settling stage, if any (`sets`: overrides of the case). */
 static void stand_one_second(const char *what, const char *const *sets, int n_sets) {
   struct config_case c;
   struct core_err err;
