@@ -262,10 +262,27 @@ static double max_speed(const struct part_solid *p) {
   return sqrt(v2);
 }
 
+/* How long the largest speed must stay below time.settle_speed before the
+ * bed counts as at rest: the time a grain takes to fall through its own
+ * diameter, √(2 d_max/|g|). A grain at the top of a bounce, or balanced on a
+ * single contact, is slow only for an instant: with the first reading below
+ * the speed as the end, such a grain was stopped there and fell off its
+ * perch after the release (tests/cases/bed.yaml: 4.6e-3 m/s 5 ms after it).
+ * Without gravity there is nothing to fall: the first reading counts. */
+static double settle_hold(const struct sim *s) {
+  const double *g = s->cfg->gravity;
+  const double gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  double d = 0.0;
+  for (size_t i = 0; i < s->solid.n_local; i++) d = fmax(d, s->solid.diam[i]);
+  return gn > 0.0 ? sqrt(2.0 * d / gn) : 0.0;
+}
+
 int sim_grains_settle(struct sim *s, struct core_err *err) {
   const struct config_time *tc = &s->cfg->time;
   struct sim_failure fail;
   int moved = 0;
+  const double hold = settle_hold(s);
+  double slow_since = -1.0; /* when the largest speed last fell below settle_speed (< 0: it is above) */
   /* the speed is checked every few steps: its sum costs as much as a step */
   const int64_t check_every = 50;
   while (s->t < tc->settle * (1.0 - 1e-12)) {
@@ -280,8 +297,13 @@ int sim_grains_settle(struct sim *s, struct core_err *err) {
     }
     if (s->step % check_every) continue;
     const double v = max_speed(&s->solid);
-    if (v > tc->settle_speed) moved = 1;
-    else if (moved) break;
+    if (v > tc->settle_speed) {
+      moved = 1;
+      slow_since = -1.0;
+    } else if (moved) {
+      if (slow_since < 0.0) slow_since = s->t;
+      if (s->t - slow_since >= hold) break;
+    }
   }
   s->settle_time = s->t;
   s->settle_steps = s->step;
