@@ -3,8 +3,11 @@
 # (tests/fuzz/fuzz_case.c), time-boxed, and fails on a crash, a leak, a hang
 # or an absurd allocation, printing the input that reproduces it.
 #
-# Usage: scripts/fuzz.sh [SECONDS [stl]]  fuzz the case loader (or, with
-#                                         `stl`, the STL reader) for SECONDS
+# Usage: scripts/fuzz.sh [SECONDS [stl|setup]]  fuzz the case loader (or,
+#                                         with `stl`, the STL reader; with
+#                                         `setup`, sim_setup and the first
+#                                         steps of the small valid cases,
+#                                         tests/fuzz/fuzz_setup.c) for SECONDS
 #                                         (default 60)
 #        scripts/fuzz.sh --refresh-corpus copy the repo's cases into tests/fuzz/corpus
 #
@@ -32,8 +35,11 @@ seconds="${1:-60}"
 target=fuzz_case dict=tests/fuzz/case.dict corpus=corpus
 if [ "${2:-}" = "stl" ]; then
   target=fuzz_stl dict=tests/fuzz/stl.dict corpus=corpus-stl seeds=tests/fuzz/corpus-stl
+elif [ "${2:-}" = "setup" ]; then
+  # the case loader's dictionary; the seeds are built below from the list
+  target=fuzz_setup corpus=corpus-setup seeds=build-fuzz/seeds-setup
 elif [ -n "${2:-}" ] || ! [[ "$seconds" =~ ^[0-9]+$ ]]; then
-  echo "usage: scripts/fuzz.sh [SECONDS [stl]] | --refresh-corpus" >&2
+  echo "usage: scripts/fuzz.sh [SECONDS [stl|setup]] | --refresh-corpus" >&2
   exit 1
 fi
 
@@ -42,6 +48,14 @@ cmake -S . -B "$dir" -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=RelWithDebInfo 
   -DDEMSPH_WERROR=ON >/dev/null
 cmake --build "$dir" --target "$target" -j"$(nproc)" >/dev/null
 
+if [ "$target" = fuzz_setup ]; then
+  # each seed: the case file, then its overrides, each after a NUL (the harness's input)
+  rm -rf "$seeds" && mkdir -p "$seeds"
+  grep -v '^#' tests/fuzz/setup-seeds.txt | while read -r name case sets; do
+    [ -n "$name" ] || continue
+    { cat "$case"; for kv in $sets; do printf '\0%s' "$kv"; done; } >"$seeds/$name"
+  done
+fi
 work="$dir/$corpus" artifacts="$dir/artifacts" log="$dir/$target.log"
 mkdir -p "$work" "$artifacts"
 # the harness writes its case files under TMPDIR: keep them out of /tmp's way

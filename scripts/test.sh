@@ -2,7 +2,8 @@
 # The whole test suite: installs missing packages, builds with -Werror, runs
 # every test (unit and case tests), the unit tests again under AddressSanitizer
 # + UBSan, a tiny coupled run under valgrind, and 60 s of fuzzing of the case
-# loader (20 s of its STL reader). This is what .ci/run executes.
+# loader (20 s of its STL reader, 30 s of the set-up and first steps of
+# small cases). This is what .ci/run executes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -32,3 +33,5 @@ echo "== fuzz the case loader (60 s, ASan/UBSan)"
 bash scripts/fuzz.sh 60 </dev/null
 echo "== fuzz the STL reader (20 s, ASan/UBSan)"
 bash scripts/fuzz.sh 20 stl </dev/null
+echo "== fuzz the set-up and first steps of small cases (30 s, ASan/UBSan)"
+bash scripts/fuzz.sh 30 setup </dev/null

@@ -10,3 +10,8 @@ target_link_options(fuzz_case PRIVATE -fsanitize=fuzzer)
 add_executable(fuzz_stl fuzz_stl.c)
 target_link_libraries(fuzz_stl PRIVATE demsph_core)
 target_link_options(fuzz_stl PRIVATE -fsanitize=fuzzer)
+
+# What follows a valid case: sim_setup and the first steps (small cases only).
+add_executable(fuzz_setup fuzz_setup.c)
+target_link_libraries(fuzz_setup PRIVATE demsph_core)
+target_link_options(fuzz_setup PRIVATE -fsanitize=fuzzer)
