@@ -6,8 +6,9 @@
 
 void part_fluid_init(struct part_fluid *p) { memset(p, 0, sizeof *p); }
 
-/* Every double array of the store, in one fixed order: reserve, free and
- * permute all go through this list so that a new field cannot be forgotten. */
+/* Every double array of the store, in one fixed order: reserve, free,
+ * permute and the checkpoint all go through this list so that a new field
+ * cannot be forgotten. */
 static void f64_slots(struct part_fluid *p, double **slot[PART_FLUID_N_F64]) {
   double **list[PART_FLUID_N_F64] = {
       &p->x,    &p->y,    &p->z,         &p->vx,        &p->vy,   &p->vz,        &p->wx,
@@ -18,10 +19,16 @@ static void f64_slots(struct part_fluid *p, double **slot[PART_FLUID_N_F64]) {
   memcpy(slot, list, sizeof list);
 }
 
+/* Whether the store holds the array of slot q: the grains' acceleration only
+ * with grain_fields (a liquid-only run saves its 24 bytes per particle). */
+static int f64_held(const struct part_fluid *p, double **q) {
+  return p->grain_fields || (q != &p->cax && q != &p->cay && q != &p->caz);
+}
+
 void part_fluid_f64_arrays(struct part_fluid *p, double **a) {
   double **slot[PART_FLUID_N_F64];
   f64_slots(p, slot);
-  for (int k = 0; k < PART_FLUID_N_F64; k++) a[k] = *slot[k];
+  for (int k = 0; k < PART_FLUID_N_F64; k++) a[k] = f64_held(p, slot[k]) ? *slot[k] : NULL;
 }
 
 void part_fluid_reserve(struct part_fluid *p, size_t cap) {
@@ -29,6 +36,7 @@ void part_fluid_reserve(struct part_fluid *p, size_t cap) {
   double **slot[PART_FLUID_N_F64];
   f64_slots(p, slot);
   for (int k = 0; k < PART_FLUID_N_F64; k++) {
+    if (!f64_held(p, slot[k])) continue;
     double *q = core_realloc(*slot[k], cap * sizeof(double));
     memset(q + p->cap, 0, (cap - p->cap) * sizeof(double));
     *slot[k] = q;
@@ -44,7 +52,8 @@ void part_fluid_fit(struct part_fluid *p) {
   if (p->cap == p->n || p->n == 0) return;
   double **slot[PART_FLUID_N_F64];
   f64_slots(p, slot);
-  for (int k = 0; k < PART_FLUID_N_F64; k++) *slot[k] = core_realloc(*slot[k], p->n * sizeof(double));
+  for (int k = 0; k < PART_FLUID_N_F64; k++)
+    if (f64_held(p, slot[k])) *slot[k] = core_realloc(*slot[k], p->n * sizeof(double));
   p->n_nbr = core_realloc(p->n_nbr, p->n * sizeof(int32_t));
   p->id = core_realloc(p->id, p->n * sizeof(int64_t));
   p->cap = p->n;
@@ -65,6 +74,7 @@ void part_fluid_permute(struct part_fluid *p, const uint32_t *perm, double *scra
   part_fluid_f64_arrays(p, a);
   for (int k = 0; k < PART_FLUID_N_F64; k++) {
     double *src = a[k];
+    if (!src) continue;
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < n; i++) scratch[i] = src[perm[i]];
     memcpy(src, scratch, n * sizeof(double));

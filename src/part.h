@@ -16,6 +16,7 @@ struct part_fluid {
   size_t n;       /* particles held (owned + ghosts) */
   size_t n_local; /* owned particles */
   size_t cap;     /* allocated length of every array */
+  int grain_fields; /* 1: cax, cay, caz are held (runs with grains; set before the first reserve) */
   double *x, *y, *z;       /* position [m] */
   double *vx, *vy, *vz;    /* velocity carried by the integrator [m/s] */
   double *wx, *wy, *wz;    /* velocity at which forces are evaluated (predicted) [m/s] */
@@ -33,14 +34,17 @@ struct part_fluid {
   double *uwx, *uwy, *uwz; /* velocity of the nearest wall at its nearest point (0: static walls) [m/s] */
   double *wshear;          /* n·S of the last force sweep: the wall shear's weight (sph_iact.h) [1/m] */
   double *eps;             /* voidage ε = 1 − solid fraction of the grains around (1 without grains) */
-  double *cax, *cay, *caz; /* acceleration by the grains (pressure + drag pair reactions) [m/s^2] */
+  double *cax, *cay, *caz; /* acceleration by the grains (pressure + drag pair reactions) [m/s^2];
+                            * NULL unless grain_fields: a liquid-only run does not carry them */
   int32_t *n_nbr;          /* liquid neighbours within the support (diagnostics) */
   int64_t *id;             /* stable id, 0-based in creation order */
 };
 
 /* Number of per-particle arrays of each type (for the memory estimate and for
- * permuting every array in one place). */
+ * permuting every array in one place); PART_FLUID_N_GRAIN_F64 of the doubles
+ * (the grains' acceleration) only with grain_fields. */
 #define PART_FLUID_N_F64 36
+#define PART_FLUID_N_GRAIN_F64 3
 #define PART_FLUID_BYTES (PART_FLUID_N_F64 * 8 + 4 + 8)
 
 void part_fluid_init(struct part_fluid *p);
@@ -49,7 +53,8 @@ void part_fluid_free(struct part_fluid *p);
 /* Releases the capacity beyond n (after filling: the store then holds exactly
  * what the run needs). */
 void part_fluid_fit(struct part_fluid *p);
-/* Pointers to every double array in a fixed order (PART_FLUID_N_F64 of them). */
+/* Pointers to every double array in a fixed order (PART_FLUID_N_F64 of them;
+ * NULL for the grains' acceleration without grain_fields). */
 void part_fluid_f64_arrays(struct part_fluid *p, double **arrays);
 
 /* Reorders particles [0, n) so that new index i holds old index perm[i];

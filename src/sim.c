@@ -345,6 +345,7 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
   s->has_fluid = cfg->fluid.present;
   s->has_grains = cfg->grains.present;
   s->coupled = s->has_fluid && s->has_grains;
+  s->fluid.grain_fields = s->coupled; /* before the store's first reserve */
   s->walls_now = &cfg->walls;
   build_run_walls(s);
   if (s->has_grains && (rc = sim_grains_setup(s, err))) return rc;

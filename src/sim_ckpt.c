@@ -50,7 +50,14 @@ static void put_fluid(const struct sim *s, struct io_ckpt_writer *w) {
   double *a[PART_FLUID_N_F64];
   part_fluid_f64_arrays(p, a);
   io_ckpt_begin(w, "fluid.f64", (uint64_t)PART_FLUID_N_F64 * n * sizeof(double));
-  for (int k = 0; k < PART_FLUID_N_F64; k++) io_ckpt_put(w, a[k], n * sizeof(double));
+  static const double zeros[512]; /* an array the store does not hold (the grains' acceleration) is zero */
+  for (int k = 0; k < PART_FLUID_N_F64; k++) {
+    if (a[k]) {
+      io_ckpt_put(w, a[k], n * sizeof(double));
+      continue;
+    }
+    for (size_t i = 0; i < n; i += 512) io_ckpt_put(w, zeros, (n - i < 512 ? n - i : 512) * sizeof(double));
+  }
   io_ckpt_end(w);
   io_ckpt_block(w, "fluid.n_nbr", p->n_nbr, n * sizeof(int32_t));
   io_ckpt_block(w, "fluid.id", p->id, n * sizeof(int64_t));
@@ -146,7 +153,8 @@ static int get_fluid(struct sim *s, struct io_ckpt_reader *r, struct core_err *e
   part_fluid_f64_arrays(p, a);
   double *buf = core_alloc(n * sizeof(double) * PART_FLUID_N_F64 + 1);
   int rc = io_ckpt_read(r, "fluid.f64", buf, PART_FLUID_N_F64 * n * sizeof(double), err);
-  for (int k = 0; k < PART_FLUID_N_F64 && !rc; k++) memcpy(a[k], buf + (size_t)k * n, n * sizeof(double));
+  for (int k = 0; k < PART_FLUID_N_F64 && !rc; k++)
+    if (a[k]) memcpy(a[k], buf + (size_t)k * n, n * sizeof(double));
   free(buf);
   if (!rc) rc = io_ckpt_read(r, "fluid.n_nbr", p->n_nbr, n * sizeof(int32_t), err);
   if (!rc) rc = io_ckpt_read(r, "fluid.id", p->id, n * sizeof(int64_t), err);
