@@ -2,8 +2,9 @@
  *
  * An input is a case file, optionally followed by --set overrides: the bytes
  * up to the first NUL are the file, each further NUL-separated chunk one
- * "key.path=value" (at most MAX_SETS). A NUL cannot occur in a YAML file, so
- * the split never hides a case the loader would have read.
+ * "key.path=value" (at most FUZZ_MAX_SETS; fuzz_common.h splits it). A NUL
+ * cannot occur in a YAML file, so the split never hides a case the loader
+ * would have read.
  *
  * For every input it checks what a user relies on:
  *  - config_load returns CORE_OK or CORE_ERR_INPUT, and a refusal reads
@@ -25,11 +26,11 @@
 #include <unistd.h>
 
 #include "config.h"
-#include "fuzz_scratch.h"
+#include "fuzz_common.h"
 #include "geom.h"
 #include "sim_budget.h"
 
-#define MAX_SETS 8
+#define HARNESS "fuzz_case"
 
 /* The harness's scratch files. libFuzzer calls the entry point with no
  * context argument, so the one directory per process lives here. */
@@ -45,50 +46,37 @@ static void remove_scratch(void) {
 
 int LLVMFuzzerInitialize(int *argc, char ***argv) {
   (void)argc, (void)argv;
-  fuzz_scratch_make("fuzz_case", "fuzz", scratch_dir, sizeof scratch_dir);
+  fuzz_scratch_make(HARNESS, "fuzz", scratch_dir, sizeof scratch_dir);
   snprintf(case_path, sizeof case_path, "%s/case.yaml", scratch_dir);
   snprintf(dump_path, sizeof dump_path, "%s/dump.yaml", scratch_dir);
   atexit(remove_scratch);
   return 0;
 }
 
-static void write_file(const char *path, const void *data, size_t len) {
-  FILE *f = fopen(path, "wb");
-  if (!f || fwrite(data, 1, len, f) != len || fclose(f) != 0) {
-    perror("fuzz_case: writing the case");
-    abort();
-  }
-}
-
-_Noreturn static void fail(const char *what, const char *detail) {
-  fprintf(stderr, "fuzz_case: %s\n  %s\n", what, detail);
-  abort();
-}
-
 /* A refusal must be one of the documented kinds, with the documented prefix. */
 static void check_refusal(int status, const struct core_err *err) {
-  if (status != CORE_ERR_INPUT && status != CORE_ERR_MEMORY) fail("config_load: unexpected status", err->msg);
+  if (status != CORE_ERR_INPUT && status != CORE_ERR_MEMORY) fuzz_fail(HARNESS, "config_load: unexpected status", err->msg);
   const size_t n = strlen(case_path);
   if (strncmp(err->msg, case_path, n) != 0 && strncmp(err->msg, "--set ", 6) != 0)
-    fail("config_load: the message names neither the file nor a --set", err->msg);
+    fuzz_fail(HARNESS, "config_load: the message names neither the file nor a --set", err->msg);
 }
 
 /* used_case.yaml promise: the dump of a loaded case loads to the same case. */
 static void check_round_trip(const struct config_case *c) {
   char *text = config_dump(c);
-  write_file(dump_path, text, strlen(text));
+  fuzz_write_file(HARNESS, dump_path, text, strlen(text));
   struct config_case again;
   struct core_err err = {{0}};
   int status = config_load(dump_path, NULL, 0, &again, &err);
   if (status != CORE_OK) {
     fprintf(stderr, "fuzz_case: the dump does not load again:\n%s\n", text);
-    fail("config_load(dump)", err.msg);
+    fuzz_fail(HARNESS, "config_load(dump)", err.msg);
   }
   if (again.hash != c->hash) {
     char *text2 = config_dump(&again);
     fprintf(stderr, "fuzz_case: dump of the case:\n%s\ndump of its reload:\n%s\n", text, text2);
     free(text2);
-    fail("round trip", "the reloaded dump hashes differently");
+    fuzz_fail(HARNESS, "round trip", "the reloaded dump hashes differently");
   }
   config_free(&again);
   free(text);
@@ -97,35 +85,21 @@ static void check_round_trip(const struct config_case *c) {
 /* The part of `demsph check` that needs no particles: the memory estimate. */
 static void check_budget(const struct config_case *c) {
   double lo[3], hi[3];
-  if (c->has_domain) {
-    memcpy(lo, c->domain_lo, sizeof lo);
-    memcpy(hi, c->domain_hi, sizeof hi);
-  } else if (geom_bounds(&c->walls, lo, hi) != 0) {
-    return; /* sim_setup refuses an unbounded domain before any estimate */
-  }
+  if (fuzz_case_box(c, lo, hi) != 0) return; /* sim_setup refuses an unbounded domain before any estimate */
   struct sim_budget b;
   sim_budget_estimate(c, lo, hi, &b);
-  if (!(b.bytes >= 0.0) || !(b.bytes <= HUGE_VAL)) fail("sim_budget_estimate", "not a non-negative number of bytes");
+  if (!(b.bytes >= 0.0) || !(b.bytes <= HUGE_VAL)) fuzz_fail(HARNESS, "sim_budget_estimate", "not a non-negative number of bytes");
   struct core_err err = {{0}};
   int status = sim_budget_check(c, lo, hi, &err);
-  if (status != CORE_OK && status != CORE_ERR_MEMORY) fail("sim_budget_check: unexpected status", err.msg);
+  if (status != CORE_OK && status != CORE_ERR_MEMORY) fuzz_fail(HARNESS, "sim_budget_check: unexpected status", err.msg);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-  /* one private, NUL-terminated copy: the sets point into it */
-  char *buf = malloc(size + 1);
-  memcpy(buf, data, size);
-  buf[size] = '\0';
-  const size_t file_len = strlen(buf);
-  const char *sets[MAX_SETS];
-  int n_sets = 0;
-  for (size_t at = file_len + 1; at < size && n_sets < MAX_SETS; at += strlen(buf + at) + 1)
-    sets[n_sets++] = buf + at;
-  write_file(case_path, buf, file_len);
-
+  struct fuzz_case_input in;
+  fuzz_case_input_open(HARNESS, case_path, data, size, &in);
   struct config_case c;
   struct core_err err = {{0}};
-  int status = config_load(case_path, sets, n_sets, &c, &err);
+  int status = config_load(case_path, in.sets, in.n_sets, &c, &err);
   if (status == CORE_OK) {
     check_round_trip(&c);
     check_budget(&c);
@@ -133,6 +107,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     check_refusal(status, &err);
   }
   config_free(&c); /* harmless after a refusal: the loader left nothing */
-  free(buf);
+  fuzz_case_input_close(&in);
   return 0;
 }

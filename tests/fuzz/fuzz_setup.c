@@ -3,8 +3,7 @@
  * the first steps. fuzz_case stops at the loader; the cases it lets through
  * reach code that no loader rule guards.
  *
- * Input: as fuzz_case's (the case file up to the first NUL, then up to
- * MAX_SETS NUL-separated "key.path=value" overrides). Cases whose estimate
+ * Input: as fuzz_case's (fuzz_common.h: the case file, then --set overrides). Cases whose estimate
  * (sim_budget, what `demsph check` prints) holds more than MAX_PARTICLES
  * liquid particles or grains, more than MAX_GAMMA_NODES γ grid nodes (~0.3
  * ms each under ASan) or more than MAX_CELLS of any other part are skipped:
@@ -30,12 +29,12 @@
 #include <unistd.h>
 
 #include "config.h"
-#include "fuzz_scratch.h"
+#include "fuzz_common.h"
 #include "geom.h"
 #include "sim.h"
 #include "sim_budget.h"
 
-#define MAX_SETS 8
+#define HARNESS "fuzz_setup"
 #define MAX_STEPS 3
 #define MAX_PARTICLES 600.0
 #define MAX_GAMMA_NODES 1500.0
@@ -53,34 +52,16 @@ static void remove_scratch(void) {
 
 int LLVMFuzzerInitialize(int *argc, char ***argv) {
   (void)argc, (void)argv;
-  fuzz_scratch_make("fuzz_setup", "fuzzsetup", scratch_dir, sizeof scratch_dir);
+  fuzz_scratch_make(HARNESS, "fuzzsetup", scratch_dir, sizeof scratch_dir);
   snprintf(case_path, sizeof case_path, "%s/case.yaml", scratch_dir);
   atexit(remove_scratch);
   return 0;
 }
 
-static void write_file(const char *path, const void *data, size_t len) {
-  FILE *f = fopen(path, "wb");
-  if (!f || fwrite(data, 1, len, f) != len || fclose(f) != 0) {
-    perror("fuzz_setup: writing the case");
-    abort();
-  }
-}
-
-_Noreturn static void fail(const char *what, const char *detail) {
-  fprintf(stderr, "fuzz_setup: %s\n  %s\n", what, detail);
-  abort();
-}
-
 /* Small enough to set up in milliseconds (the estimate of `demsph check`). */
 static int small_enough(const struct config_case *c) {
   double lo[3], hi[3];
-  if (c->has_domain) {
-    memcpy(lo, c->domain_lo, sizeof lo);
-    memcpy(hi, c->domain_hi, sizeof hi);
-  } else if (geom_bounds(&c->walls, lo, hi) != 0) {
-    return 1; /* unbounded: sim_setup must refuse it (and allocates nothing first) */
-  }
+  if (fuzz_case_box(c, lo, hi) != 0) return 1; /* unbounded: sim_setup must refuse it (and allocates nothing first) */
   struct sim_budget b;
   sim_budget_estimate(c, lo, hi, &b);
   for (int k = 0; k < b.n_term; k++) {
@@ -97,12 +78,12 @@ static void check_state(const struct sim *s) {
   const struct part_fluid *p = &s->fluid;
   for (size_t a = 0; a < p->n_local; a++)
     if (!isfinite(p->x[a] + p->y[a] + p->z[a]) || !(p->mass[a] > 0.0) || !isfinite(p->mass[a]))
-      fail("sim_setup", "a liquid particle with a non-finite position or a mass that is not finite and > 0");
+      fuzz_fail(HARNESS, "sim_setup", "a liquid particle with a non-finite position or a mass that is not finite and > 0");
   const struct part_solid *g = &s->solid;
   for (size_t i = 0; i < g->n_local; i++)
     if (!isfinite(g->x[i] + g->y[i] + g->z[i]) || !(g->mass[i] > 0.0) || !isfinite(g->mass[i]))
-      fail("sim_setup", "a grain with a non-finite position or a mass that is not finite and > 0");
-  if ((s->has_fluid || s->has_grains) && !(s->dt > 0.0 && isfinite(s->dt))) fail("sim_setup", "dt not finite and > 0");
+      fuzz_fail(HARNESS, "sim_setup", "a grain with a non-finite position or a mass that is not finite and > 0");
+  if ((s->has_fluid || s->has_grains) && !(s->dt > 0.0 && isfinite(s->dt))) fuzz_fail(HARNESS, "sim_setup", "dt not finite and > 0");
 }
 
 static void setup_and_step(const struct config_case *c) {
@@ -111,8 +92,8 @@ static void setup_and_step(const struct config_case *c) {
   const int status = sim_setup(&s, c, &err);
   if (status != CORE_OK) {
     if (status != CORE_ERR_INPUT && status != CORE_ERR_MEMORY && status != CORE_ERR_UNSTABLE)
-      fail("sim_setup: unexpected status", err.msg);
-    if (strncmp(err.msg, case_path, strlen(case_path)) != 0) fail("sim_setup: the refusal does not name the case", err.msg);
+      fuzz_fail(HARNESS, "sim_setup: unexpected status", err.msg);
+    if (strncmp(err.msg, case_path, strlen(case_path)) != 0) fuzz_fail(HARNESS, "sim_setup: the refusal does not name the case", err.msg);
   } else {
     check_state(&s);
     for (int k = 0; k < MAX_STEPS; k++) {
@@ -120,34 +101,26 @@ static void setup_and_step(const struct config_case *c) {
       memset(&f, 0, sizeof f);
       const int rc = sim_step(&s, HUGE_VAL, &f);
       if (rc == CORE_ERR_UNSTABLE) {
-        if (!f.cause[0]) fail("sim_step", "unstable without a cause");
+        if (!f.cause[0]) fuzz_fail(HARNESS, "sim_step", "unstable without a cause");
         break;
       }
-      if (rc != CORE_OK) fail("sim_step: unexpected status", f.cause);
+      if (rc != CORE_OK) fuzz_fail(HARNESS, "sim_step: unexpected status", f.cause);
     }
   }
   sim_free(&s);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-  char *buf = malloc(size + 1);
-  memcpy(buf, data, size);
-  buf[size] = '\0';
-  const size_t file_len = strlen(buf);
-  const char *sets[MAX_SETS];
-  int n_sets = 0;
-  for (size_t at = file_len + 1; at < size && n_sets < MAX_SETS; at += strlen(buf + at) + 1)
-    sets[n_sets++] = buf + at;
-  write_file(case_path, buf, file_len);
-
+  struct fuzz_case_input in;
+  fuzz_case_input_open(HARNESS, case_path, data, size, &in);
   struct config_case c;
   struct core_err err = {{0}};
   n_inputs++;
-  if (config_load(case_path, sets, n_sets, &c, &err) == CORE_OK && small_enough(&c)) {
+  if (config_load(case_path, in.sets, in.n_sets, &c, &err) == CORE_OK && small_enough(&c)) {
     n_setups++;
     setup_and_step(&c);
   }
   config_free(&c);
-  free(buf);
+  fuzz_case_input_close(&in);
   return 0;
 }

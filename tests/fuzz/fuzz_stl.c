@@ -13,8 +13,10 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "fuzz_scratch.h"
+#include "fuzz_common.h"
 #include "geom.h"
+
+#define HARNESS "fuzz_stl"
 
 /* libFuzzer's entry point has no context argument: the scratch file's
  * name lives here, one per process. */
@@ -28,29 +30,23 @@ static void remove_scratch(void) {
 
 int LLVMFuzzerInitialize(int *argc, char ***argv) {
   (void)argc, (void)argv;
-  fuzz_scratch_make("fuzz_stl", "fuzz-stl", scratch_dir, sizeof scratch_dir);
+  fuzz_scratch_make(HARNESS, "fuzz-stl", scratch_dir, sizeof scratch_dir);
   snprintf(stl_path, sizeof stl_path, "%s/mesh.stl", scratch_dir);
   atexit(remove_scratch);
   return 0;
 }
 
-_Noreturn static void fail(const char *what, const char *detail) {
-  fprintf(stderr, "fuzz_stl: %s\n  %s\n", what, detail);
-  abort();
-}
-
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-  FILE *f = fopen(stl_path, "wb");
-  if (!f || fwrite(data, 1, size, f) != size || fclose(f) != 0) fail("writing the input", stl_path);
+  fuzz_write_file(HARNESS, stl_path, data, size);
   struct geom_mesh m;
   struct core_err err = {{0}};
   int rc = geom_mesh_read_stl(&m, stl_path, 1.0, &err);
-  if (rc != CORE_OK && rc != CORE_ERR_INPUT) fail("geom_mesh_read_stl: unexpected status", err.msg);
+  if (rc != CORE_OK && rc != CORE_ERR_INPUT) fuzz_fail(HARNESS, "geom_mesh_read_stl: unexpected status", err.msg);
   if (rc == CORE_OK) {
-    if (!(m.n_tri > 0) || !(m.size > 0.0)) fail("an accepted mesh without triangles or size", m.source);
+    if (!(m.n_tri > 0) || !(m.size > 0.0)) fuzz_fail(HARNESS, "an accepted mesh without triangles or size", m.source);
     rc = geom_mesh_sample(&m, m.size / 16.0, 0.0, 0, &err);
     if (rc != CORE_OK && rc != CORE_ERR_INPUT && rc != CORE_ERR_MEMORY)
-      fail("geom_mesh_sample: unexpected status", err.msg);
+      fuzz_fail(HARNESS, "geom_mesh_sample: unexpected status", err.msg);
   }
   geom_mesh_free(&m);
   return 0;
