@@ -46,6 +46,8 @@ struct part_fluid {
 #define PART_FLUID_N_F64 36
 #define PART_FLUID_N_GRAIN_F64 3
 #define PART_FLUID_BYTES (PART_FLUID_N_F64 * 8 + 4 + 8)
+/* Bytes per particle of a store with or without the grains' fields. */
+#define PART_FLUID_BYTES_HELD(grain_fields) (PART_FLUID_BYTES - ((grain_fields) ? 0 : PART_FLUID_N_GRAIN_F64 * 8))
 
 void part_fluid_init(struct part_fluid *p);
 void part_fluid_reserve(struct part_fluid *p, size_t cap);
