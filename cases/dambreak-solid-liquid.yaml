@@ -51,7 +51,7 @@ coupling:
 
 time:
   end: 1.0
-  settle: 1.0                # s at most: ends when every bead is slower than settle_speed
+  settle: 1.0                # s at most: ends once every bead has stayed slower than settle_speed for sqrt(2 d/g)
   settle_speed: 0.01
 
 output:

@@ -333,9 +333,14 @@ static void print_check_grains(const struct sim *s) {
   if (!s->coupled)
     printf("time step     dt = %.3g s set by %s (shortest contact time t_c = %.3g s, dt = %g t_c)\n", s->dt,
          sim_dt_limit_name(s->dt_limit), s->dem_tc, c->grains.dt_factor);
-  if (c->time.settle > 0.0)
-    printf("settling      up to %g s before t = 0, until every grain is slower than %g m/s\n",
-           c->time.settle, c->time.settle_speed);
+  const double hold = sim_grains_settle_hold(s);
+  if (c->time.settle > 0.0 && hold > 0.0)
+    printf("settling      up to %g s before t = 0, until every grain has stayed slower than %g m/s for %.3g s\n"
+           "              (the fall through the largest diameter, sqrt(2 d/g))\n",
+           c->time.settle, c->time.settle_speed, hold);
+  else if (c->time.settle > 0.0)
+    printf("settling      up to %g s before t = 0, until every grain is slower than %g m/s\n", c->time.settle,
+           c->time.settle_speed);
 }
 
 /* --- --fpe: the handler may only call async-signal-safe functions (write, _exit) --- */

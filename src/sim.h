@@ -126,6 +126,9 @@ void sim_grains_free(struct sim *s);
  * time.settle_speed) or time.settle has passed; then removes the gates and
  * restarts at t = 0 with the grains at rest. */
 int sim_grains_settle(struct sim *s, struct core_err *err);
+/* How long the largest grain speed must stay below time.settle_speed before
+ * the grains' settling stage ends: √(2 d_max/|g|), 0 without gravity [s]. */
+double sim_grains_settle_hold(const struct sim *s);
 int sim_grains_step(struct sim *s, double dt_cap, struct sim_failure *fail);
 /* A failure of grain `id` (its position looked up; -1: none), as sim_fail. */
 int sim_grain_fail(struct sim *s, struct sim_failure *fail, int64_t id, const char *field, const char *cause);

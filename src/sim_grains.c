@@ -269,7 +269,7 @@ static double max_speed(const struct part_solid *p) {
  * the speed as the end, such a grain was stopped there and fell off its
  * perch after the release (tests/cases/bed.yaml: 4.6e-3 m/s 5 ms after it).
  * Without gravity there is nothing to fall: the first reading counts. */
-static double settle_hold(const struct sim *s) {
+double sim_grains_settle_hold(const struct sim *s) {
   const double *g = s->cfg->gravity;
   const double gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
   double d = 0.0;
@@ -281,7 +281,7 @@ int sim_grains_settle(struct sim *s, struct core_err *err) {
   const struct config_time *tc = &s->cfg->time;
   struct sim_failure fail;
   int moved = 0;
-  const double hold = settle_hold(s);
+  const double hold = sim_grains_settle_hold(s);
   double slow_since = -1.0; /* when the largest speed last fell below settle_speed (< 0: it is above) */
   /* the speed is checked every few steps: its sum costs as much as a step */
   const int64_t check_every = 50;
