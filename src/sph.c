@@ -230,9 +230,7 @@ static inline void wall_terms(const struct sph_params *prm, const struct part_fl
   const double u_n = vec3_dot(w, n);
   if (u_n < 0.0) {
     const double av = -wall_viscosity(prm, p->phi[a]) * u_n * inv_gamma;
-    t->pressure[0] += av * p->nx[a];
-    t->pressure[1] += av * p->ny[a];
-    t->pressure[2] += av * p->nz[a];
+    for (int k = 0; k < 3; k++) t->pressure[k] += av * n[k];
   }
   t->support[0] = p->wsx[a] * inv_gamma;
   t->support[1] = p->wsy[a] * inv_gamma;
