@@ -61,10 +61,12 @@ static void print_help(FILE *f) {
           "       walls.vtp, fluid.pvd + fluid_NNNNNN.vtp (liquid), solid.pvd + solid_NNNNNN.vtp (grains),\n"
           "       with output.hdf5 fluid.xmf + fluid_NNNNNN.h5, solid.xmf + solid_NNNNNN.h5 too,\n"
           "       diagnostics.csv, probes.csv, avg_NAME*.csv (averaging probes), run.log\n"
-          "       checkpoint_STEP.ckpt (case key checkpoint:, at the end, and on SIGINT / SIGTERM),\n"
+          "       checkpoint_STEP.ckpt (case key checkpoint:, at the end, and on SIGINT / SIGTERM; while\n"
+          "       the case settles before t = 0, settle_grains_STEP.ckpt / settle_liquid_STEP.ckpt),\n"
           "       manifest.csv (checksums of every file written)\n"
           "       --resume OUTDIR continues the run from the newest checkpoint in OUTDIR (--restart FILE: from\n"
-          "       that one), appending to its outputs; only time.end, time.max_steps, output.* and\n"
+          "       that one; a settle checkpoint: the settling stage, then the run), appending to its\n"
+          "       outputs; only time.end, time.max_steps, output.* and\n"
           "       checkpoint.*, run.* may differ from the case it was started with, unless --force\n"
           "       a run that goes unstable (non-finite state, liquid density outside fluid.density_ratio_min/max\n"
           "       x rho0, grain overlap above grains.max_overlap, a particle through a wall or out of the domain,\n"
@@ -78,8 +80,7 @@ static void print_help(FILE *f) {
           "       contact time, dt and the limit that sets it, memory, checkpoints)\n"
           "inspect verifies a checkpoint and lists what it holds (step, time, case hash, blocks)\n\n"
           "exit status: 0 ok, 1 usage, 2 bad case file or checkpoint, 3 run went unstable, 4 i/o error,\n"
-          "       5 memory, 130 / 143 stopped by SIGINT / SIGTERM (after writing a checkpoint; in a settling\n"
-          "       stage before t = 0 with nothing to resume)\n"
+          "       5 memory, 130 / 143 stopped by SIGINT / SIGTERM (after writing a checkpoint)\n"
           "case file reference: docs/case-format.md\n",
           DEMSPH_VERSION);
 }
@@ -407,12 +408,47 @@ static int write_used_case(const struct config_case *c, const char *outdir, stru
   return rc;
 }
 
-/* The settling stages of a fresh run (a resumed one continues a settled state). */
-static int settle(const struct config_case *c, struct sim *s, struct core_err *err) {
-  if (!(c->time.settle > 0.0) && !(s->coupled && c->time.settle_liquid > 0.0)) return CORE_OK;
-  if (c->time.settle > 0.0) fprintf(stderr, "demsph: settling (at most %g s) before t = 0...\n", c->time.settle);
-  if (s->coupled && c->time.settle_liquid > 0.0)
-    fprintf(stderr, "demsph: the liquid settles %g s around the grains before t = 0...\n", c->time.settle_liquid);
+/* Settle checkpoints while the case settles (sim_settle_poll): every
+ * checkpoint.every_seconds of wall time, and when a signal stops the stage.
+ * Not by checkpoint.every_steps: a settling stage's steps are not the run's
+ * (the grains' are many times shorter), and a count meant for the run would
+ * write one every few milliseconds. */
+struct settle_saver {
+  const char *dir;
+  const struct config_checkpoint *when;
+  struct progress *pr;
+  double last_wall; /* wall-clock time of the last one (or of the start) [s] */
+};
+
+static int save_settle(void *ctx, const struct sim *s, int stopping, char *path, size_t len, struct core_err *err) {
+  struct settle_saver *sv = ctx;
+  const double now = core_time();
+  const int due = sv->when->every_seconds > 0.0 && now - sv->last_wall >= sv->when->every_seconds;
+  if (!stopping && !due) return CORE_OK;
+  int rc = sim_write_settle_checkpoint(s, sv->dir, path, len, err);
+  if (rc) return rc;
+  sv->last_wall = now;
+  if (!stopping) {
+    end_progress_line(sv->pr);
+    fprintf(stderr, "demsph: settle checkpoint %s at step %lld\n", path, (long long)s->step);
+    path[0] = '\0';
+  }
+  return CORE_OK;
+}
+
+/* The settling stages of a fresh run, or the rest of them from a settle
+ * checkpoint (a run's own checkpoint continues a settled state). */
+static int settle(const struct config_case *c, struct sim *s, const struct io_ckpt_reader *from,
+                  struct core_err *err) {
+  if (!(c->time.settle > 0.0) && !(s->coupled && c->time.settle_liquid > 0.0) && !s->settle.resumed) return CORE_OK;
+  if (from) {
+    fprintf(stderr, "demsph: continuing the settling from %s at step %lld, t = %.6g s\n", from->path,
+            (long long)s->step, s->t);
+  } else {
+    if (c->time.settle > 0.0) fprintf(stderr, "demsph: settling (at most %g s) before t = 0...\n", c->time.settle);
+    if (s->coupled && c->time.settle_liquid > 0.0)
+      fprintf(stderr, "demsph: the liquid settles %g s around the grains before t = 0...\n", c->time.settle_liquid);
+  }
   return sim_settle(s, err);
 }
 
@@ -455,20 +491,30 @@ static int cmd_run(const struct cli_args *a, struct config_case *c, struct sim *
   int rc = resume ? sim_ckpt_get(s, resume, &err) : CORE_OK;
   if (!rc) rc = io_mkdir_p(outdir, &err);
   if (!rc) rc = write_used_case(c, outdir, &err);
-  /* from here on a SIGINT / SIGTERM stops the program cleanly: in a settling
-   * stage with a message (nothing to resume), in the run with a checkpoint */
+  /* a settle checkpoint: the settling goes on, then the run starts afresh */
+  const int settle_resumed = !rc && resume && s->settle.resumed;
+  /* from here on a SIGINT / SIGTERM stops the program cleanly with a
+   * checkpoint: a settle checkpoint in a settling stage, the run's own after */
   catch_stop_signals();
   s->stop = &stop_signal;
   struct progress pr = {isatty(STDERR_FILENO), core_time(), c->output.log_interval, core_time(), 0, NULL, 0.0};
+  struct settle_saver sv = {outdir, &c->checkpoint, &pr, core_time()};
   s->settle_progress = on_settle_step;
   s->settle_ctx = &pr;
-  if (!rc && !resume) rc = settle(c, s, &err);
+  s->settle_checkpoint = save_settle;
+  s->settle_ckpt_ctx = &sv;
+  if (!rc && (!resume || settle_resumed)) rc = settle(c, s, settle_resumed ? resume : NULL, &err);
   s->settle_progress = NULL;
+  s->settle_checkpoint = NULL;
   end_progress_line(&pr);
   if (rc) {
     fprintf(stderr, "demsph: %s\n", err.msg);
+    if (rc == CORE_STOPPED && strstr(err.msg, "its state is in"))
+      fprintf(stderr, "demsph: continue with\ndemsph:   demsph run %s -o %s --resume %s\n", s->cfg->path, outdir,
+              outdir);
     return rc == CORE_STOPPED ? 128 + (int)stop_signal : rc;
   }
+  if (settle_resumed) resume = NULL; /* the run itself starts at t = 0 */
   if (resume)
     fprintf(stderr, "demsph: resuming from %s at step %lld, t = %.9g s\n", resume->path, (long long)s->step, s->t);
   pr.last = pr.t0 = core_time(); /* the run's own rate and ETA */

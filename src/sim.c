@@ -222,16 +222,26 @@ double sim_dt_from_limits(struct sim *s) {
 
 int sim_settle_poll(const struct sim *s, const char *stage, double t, double duration, struct core_err *err) {
   if (s->settle_progress) s->settle_progress(s->settle_ctx, stage, t, duration, s->step);
-  if (!s->stop || !*s->stop) return CORE_OK;
-  return core_fail(err, CORE_STOPPED, "%s: %s stopped by a signal at step %lld, t = %.6g s of it; nothing to resume "
-                   "(a settling stage is not checkpointed: a new run settles again)",
-                   s->cfg->path, stage, (long long)s->step, t);
+  const int stopping = s->stop && *s->stop;
+  char path[4200] = "";
+  if (s->settle_checkpoint) {
+    int rc = s->settle_checkpoint(s->settle_ckpt_ctx, s, stopping, path, sizeof path, err);
+    if (rc) return rc;
+  }
+  if (!stopping) return CORE_OK;
+  if (!path[0])
+    return core_fail(err, CORE_STOPPED,
+                     "%s: %s stopped by a signal at step %lld, t = %.6g s of it; nothing to resume "
+                     "(no settle checkpoint was written: a new run settles again)",
+                     s->cfg->path, stage, (long long)s->step, t);
+  return core_fail(err, CORE_STOPPED, "%s: %s stopped by a signal at step %lld, t = %.6g s of it; its state is in %s",
+                   s->cfg->path, stage, (long long)s->step, t, path);
 }
 
 int sim_damped_steps(struct sim *s, double duration, double tau, const char *stage, struct core_err *err) {
   struct part_fluid *p = &s->fluid;
   struct sim_failure fail;
-  const double t0 = s->t;
+  const double t0 = s->settle.t0;
   while (s->t - t0 < duration * (1.0 - 1e-12)) {
     int rc = sim_settle_poll(s, stage, s->t - t0, duration, err);
     if (rc) return rc;
@@ -276,6 +286,7 @@ int sim_settle(struct sim *s, struct core_err *err) {
   s->settling = 1;
   int rc = settle_stages(s, err);
   s->settling = 0;
+  if (!rc) memset(&s->settle, 0, sizeof s->settle); /* every stage done */
   return rc;
 }
 
@@ -286,6 +297,11 @@ static int settle_stages(struct sim *s, struct core_err *err) {
   if (!s->has_fluid) return sim_grains_settle(s, err);
   s->settle_time = tc->settle;
   const double tau = tc->settle_damping > 0.0 ? tc->settle_damping : 0.1 * tc->settle;
+  if (!s->settle.resumed) {
+    s->settle.stage = SIM_SETTLE_LIQUID;
+    s->settle.t0 = s->t;
+  }
+  s->settle.resumed = 0;
   int rc = sim_damped_steps(s, tc->settle, tau, "time.settle: the settling stage", err);
   if (rc) return rc;
   s->settle_steps = s->step;

@@ -50,6 +50,27 @@ int sim_fail(const struct sim *s, struct sim_failure *fail, enum sim_phase phase
  * (the parts that are missing left out). */
 void sim_failure_describe(const struct sim_failure *f, char *buf, size_t len);
 
+/* The settling stages, in the order they run. */
+enum sim_settle_stage {
+  SIM_SETTLE_NONE = 0, /* none under way: not begun, or every stage done */
+  SIM_SETTLE_GRAINS,   /* the grains behind their gates (time.settle, with grains) */
+  SIM_SETTLE_LIQUID,   /* the liquid, damped (time.settle without grains, time.settle_liquid with them) */
+};
+
+/* What a settling stage carries from one step to the next besides the
+ * particles: everything its loop would lose if it stopped, so that a stage
+ * continued from a settle checkpoint takes the steps it would have taken. */
+struct sim_settle {
+  int64_t stage;      /* enum sim_settle_stage under way */
+  int64_t resumed;    /* 1: the stage continues from a checkpoint (its start-up is done) */
+  int64_t moved;      /* grains: the largest speed has been above time.settle_speed */
+  double slow_since;  /* grains: when it last fell below (< 0: it is above) [s] */
+  double dt_liquid;   /* grains of a coupled case: the liquid's step, set aside while the grains settle [s] */
+  double t0;          /* liquid: the stage's start [s] */
+  int64_t steps0;     /* liquid: the step count at its start */
+  int64_t clamps0;    /* liquid: the wall clamps at its start */
+};
+
 struct sim {
   const struct config_case *cfg;
   int has_fluid, has_grains;
@@ -97,6 +118,13 @@ struct sim {
    * ends early once the bed is at rest) [s], and the step */
   void (*settle_progress)(void *ctx, const char *stage, double t, double duration, int64_t step);
   void *settle_ctx;
+  /* called before each step of a settling stage (NULL: never): writes a
+   * settle checkpoint of the state if one is due, or always if `stopping`
+   * (the stop flag is up); the path written (or "") into `path` */
+  int (*settle_checkpoint)(void *ctx, const struct sim *s, int stopping, char *path, size_t len,
+                           struct core_err *err);
+  void *settle_ckpt_ctx;
+  struct sim_settle settle; /* where a settling stage stands (a settle checkpoint carries it) */
 };
 
 /* Builds the state from a validated case: walls, γ, liquid on its lattice with
@@ -104,10 +132,12 @@ struct sim {
 int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err);
 void sim_free(struct sim *s);
 
-/* The settling stage of time.settle, if any (a no-op otherwise): leaves the
- * state at rest at t = 0 where the damped liquid settled. CORE_ERR_UNSTABLE
- * with a message if it blows up; CORE_STOPPED with a message if *s->stop
- * turned nonzero (the partly settled state is dropped). */
+/* The settling stages of the case, if any (a no-op otherwise): leaves the
+ * state at rest at t = 0 where it settled. CORE_ERR_UNSTABLE with a message
+ * if it blows up; CORE_STOPPED with a message if *s->stop turned nonzero
+ * (after a settle checkpoint of the state, if s->settle_checkpoint is set).
+ * With s->settle.resumed (a settle checkpoint restored by sim_ckpt_get) the
+ * stage under way goes on from where it stood. */
 int sim_settle(struct sim *s, struct core_err *err);
 
 /* One step of size min(s->dt, dt_cap). Returns CORE_OK or CORE_ERR_UNSTABLE
@@ -154,13 +184,13 @@ int sim_couple_grain_substeps(struct sim *s, double dt, struct sim_failure *fail
  * settles around the grains held at rest (time.settle_liquid, damped) and
  * starts at rest. A no-op without either stage. */
 int sim_couple_settle(struct sim *s, struct core_err *err);
-/* Damped liquid steps (v ← v/(1 + dt/τ) after each) for `duration` seconds
- * from now; `stage` names the stage in the error (sim.c). */
-int sim_damped_steps(struct sim *s, double duration, double tau, const char *stage, struct core_err *err);
 /* Before each step of a settling stage, `t` into it of `duration`: reports
  * the progress (s->settle_progress) and returns CORE_STOPPED with a message
  * naming `stage` if *s->stop is set, else CORE_OK (sim.c). */
 int sim_settle_poll(const struct sim *s, const char *stage, double t, double duration, struct core_err *err);
+/* Damped liquid steps (v ← v/(1 + dt/τ) after each) until `duration` seconds
+ * have passed since s->settle.t0; `stage` names the stage in the error (sim.c). */
+int sim_damped_steps(struct sim *s, double duration, double tau, const char *stage, struct core_err *err);
 /* The liquid at rest where it is (v = w = 0, its densities as they are),
  * time, steps and clamp count back to 0, forces and dt evaluated (sim.c). */
 void sim_restart_at_rest(struct sim *s);
@@ -221,6 +251,10 @@ int sim_run(struct sim *s, const char *outdir, const struct sim_observer *obs, s
 /* The newest intact checkpoint_*.ckpt of dir into path (damaged ones are
  * named on `warn` and skipped). CORE_ERR_INPUT if there is none. */
 int sim_newest_checkpoint(const char *dir, char *path, size_t len, FILE *warn, struct core_err *err);
+/* Writes DIR/settle_grains_STEP.ckpt or settle_liquid_STEP.ckpt: the state of
+ * the settling stage under way (no run outputs exist yet), keeping the newest
+ * checkpoint.keep of them; the path into `path`. */
+int sim_write_settle_checkpoint(const struct sim *s, const char *dir, char *path, size_t len, struct core_err *err);
 /* Whether the case may continue checkpoint r: the same physics (only
  * time.end, time.max_steps, output.*, checkpoint.* and run.* may change) and the
  * same code version, else CORE_ERR_INPUT listing what changed — unless

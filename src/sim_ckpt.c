@@ -6,7 +6,8 @@
  * and the grains' Verlet list as its reference positions (dem_restore_list
  * rebuilds the same list from them). Everything else — walls, γ grids,
  * kernels, materials — is made again from the case by sim_setup, and the
- * walls' poses are closed-form in time. Restoring into a state set up from
+ * walls' poses are closed-form in time. A settle checkpoint (written in a
+ * settling stage, before t = 0) also holds the stage's own loop state. Restoring into a state set up from
  * the same case and then stepping gives the run that never stopped, bit for
  * bit. */
 #include <stdlib.h>
@@ -113,6 +114,8 @@ void sim_ckpt_put(const struct sim *s, struct io_ckpt_writer *w) {
     put_dem(s, w);
   }
   if (s->coupled) io_ckpt_block(w, "couple.ext", &s->couple.ext, sizeof s->couple.ext);
+  /* only a settle checkpoint: a stage under way */
+  if (s->settle.stage != SIM_SETTLE_NONE) io_ckpt_block(w, "settle", &s->settle, sizeof s->settle);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -198,8 +201,9 @@ static int get_dem(struct sim *s, struct io_ckpt_reader *r, struct core_err *err
   double *ref = core_alloc(3 * n * sizeof(double) + 1);
   rc = io_ckpt_read(r, "dem.ref", ref, 3 * n * sizeof(double), err);
   if (!rc) {
-    /* the list as the last rebuild made it: the walls where they stood then */
-    s->walls_now = &s->walls_run;
+    /* the list as the last rebuild made it: the walls where they stood then
+     * (every wall, gates included, while the grains settle) */
+    s->walls_now = s->settle.stage == SIM_SETTLE_GRAINS ? &s->cfg->walls : &s->walls_run;
     const double now = s->walls_run.time;
     sim_walls_at(s, c.wall_time_ref);
     const double *const refs[3] = {ref, ref + n, ref + 2 * n};
@@ -221,8 +225,23 @@ static int get_dem(struct sim *s, struct io_ckpt_reader *r, struct core_err *err
   return rc;
 }
 
+/* A settle checkpoint's stage: the stage then continues (s->settle.resumed). */
+static int get_settle(struct sim *s, struct io_ckpt_reader *r, struct core_err *err) {
+  memset(&s->settle, 0, sizeof s->settle);
+  if (io_ckpt_len(r, "settle") < 0) return CORE_OK;
+  int rc = io_ckpt_read(r, "settle", &s->settle, sizeof s->settle, err);
+  if (rc) return rc;
+  const int64_t st = s->settle.stage;
+  if (!(st == SIM_SETTLE_LIQUID && s->has_fluid) && !(st == SIM_SETTLE_GRAINS && s->has_grains))
+    return core_fail(err, CORE_ERR_INPUT, "%s: a settle checkpoint of a stage (%lld) this case does not have", r->path,
+                     (long long)st);
+  s->settle.resumed = 1;
+  return CORE_OK;
+}
+
 int sim_ckpt_get(struct sim *s, struct io_ckpt_reader *r, struct core_err *err) {
-  int rc = get_scalars(s, r, err);
+  int rc = get_settle(s, r, err);
+  if (!rc) rc = get_scalars(s, r, err);
   if (!rc && s->has_fluid) rc = get_fluid(s, r, err);
   if (!rc && s->has_grains) rc = get_solid(s, r, err);
   if (!rc && s->has_grains) rc = get_dem(s, r, err);

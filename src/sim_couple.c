@@ -127,20 +127,19 @@ static int in_liquid_region(const struct config_case *cfg, const double x[3]) {
   return 0;
 }
 
-int sim_couple_settle(struct sim *s, struct core_err *err) {
+/* The bed settles before the liquid exists, but under the weight it will
+ * have in it: a grain whose centre lies in a liquid region carries its
+ * buoyancy −ρ V g as a held force. Settled under its dry weight, a bed lost
+ * 40 % of its load (glass in water) at release: the soft contacts sprang
+ * back as a compression wave of 3–8 mm/s, and the liquid, about as
+ * compressible (c0 ~ 11 m/s against the bed's ~16), carried it as a
+ * pressure pulse of +6 % of ρ g depth (tests/cases/wet_bed.yaml). At the
+ * first coupled evaluation the liquid's own force replaces it (set_held).
+ * Only with a settling stage for the grains: its steps build the grains'
+ * forces with it (without one they stand where they were filled). */
+static void hold_buoyancy(struct sim *s) {
   const struct config_time *tc = &s->cfg->time;
-  if (!(tc->settle > 0.0) && !(tc->settle_liquid > 0.0)) return CORE_OK;
   struct part_solid *g = &s->solid;
-  /* The bed settles before the liquid exists, but under the weight it will
-   * have in it: a grain whose centre lies in a liquid region carries its
-   * buoyancy −ρ V g as a held force. Settled under its dry weight, a bed lost
-   * 40 % of its load (glass in water) at release: the soft contacts sprang
-   * back as a compression wave of 3–8 mm/s, and the liquid, about as
-   * compressible (c0 ~ 11 m/s against the bed's ~16), carried it as a
-   * pressure pulse of +6 % of ρ g depth (tests/cases/wet_bed.yaml). At the
-   * first coupled evaluation the liquid's own force replaces it (set_held).
-   * Only with a settling stage for the grains: its steps build the grains'
-   * forces with it (without one they stand where they were filled). */
   const double rho_l = tc->settle > 0.0 ? s->cfg->fluid.density : 0.0, *gv = s->cfg->gravity;
   for (size_t k = 0; k < g->n_local; k++) {
     const double x[3] = {g->x[k], g->y[k], g->z[k]};
@@ -151,29 +150,57 @@ int sim_couple_settle(struct sim *s, struct core_err *err) {
     g->fpx[k] = g->fpy[k] = g->fpz[k] = 0.0;
     g->fdx[k] = g->fdy[k] = g->fdz[k] = 0.0;
   }
-  if (tc->settle > 0.0) {
-    const double dt_liquid = s->dt;
-    s->dt = s->dem_dt;
-    int rc = sim_grains_settle(s, err);
-    s->dt = dt_liquid;
-    if (rc) return rc;
+}
+
+/* The grains' stage (DEM alone, at the grains' step), from its start or
+ * (s->settle.resumed) from where a settle checkpoint left it. */
+static int settle_grains(struct sim *s, struct core_err *err) {
+  struct sim_settle *st = &s->settle;
+  if (!st->resumed) {
+    hold_buoyancy(s);
+    st->dt_liquid = s->dt;
   }
-  /* the liquid takes the settled bed's voidage into its masses */
-  sim_couple_voidage(s);
-  sim_set_initial_density(s);
-  sim_evaluate(s);
-  sim_dt_from_limits(s);
+  s->dt = s->dem_dt;
+  int rc = sim_grains_settle(s, err);
+  s->dt = st->dt_liquid;
+  return rc;
+}
+
+int sim_couple_settle(struct sim *s, struct core_err *err) {
+  const struct config_time *tc = &s->cfg->time;
+  if (!(tc->settle > 0.0) && !(tc->settle_liquid > 0.0)) return CORE_OK;
+  struct sim_settle *st = &s->settle;
+  /* a checkpoint of the liquid's stage holds the masses and forces it started from */
+  const int liquid_resumed = st->resumed && st->stage == SIM_SETTLE_LIQUID;
+  if (!liquid_resumed) {
+    if (tc->settle > 0.0) {
+      int rc = settle_grains(s, err);
+      if (rc) return rc;
+    } else {
+      hold_buoyancy(s);
+    }
+    /* the liquid takes the settled bed's voidage into its masses */
+    sim_couple_voidage(s);
+    sim_set_initial_density(s);
+    sim_evaluate(s);
+    sim_dt_from_limits(s);
+  }
   if (tc->settle_liquid > 0.0) {
     /* damped liquid steps around the grains held at rest */
-    const int64_t steps = s->step;
-    const uint64_t clamps = s->wall_clamps;
+    if (!liquid_resumed) {
+      st->stage = SIM_SETTLE_LIQUID;
+      st->t0 = s->t;
+      st->steps0 = s->step;
+      st->clamps0 = (int64_t)s->wall_clamps;
+    }
+    st->resumed = 0;
     const double tau = tc->settle_damping > 0.0 ? tc->settle_damping : 0.1 * tc->settle_liquid;
     s->grains_held = 1;
     int rc = sim_damped_steps(s, tc->settle_liquid, tau, "time.settle_liquid: the liquid's settling", err);
     s->grains_held = 0;
     if (rc) return rc;
-    s->settle_liquid_steps = s->step - steps;
-    s->settle_clamps = s->wall_clamps - clamps;
+    s->settle_liquid_steps = s->step - st->steps0;
+    s->settle_clamps = s->wall_clamps - (uint64_t)st->clamps0;
   }
   sim_restart_at_rest(s);
   return CORE_OK;

@@ -303,9 +303,14 @@ double sim_grains_settle_hold(const struct sim *s) {
 int sim_grains_settle(struct sim *s, struct core_err *err) {
   const struct config_time *tc = &s->cfg->time;
   struct sim_failure fail;
-  int moved = 0;
+  struct sim_settle *st = &s->settle;
   const double hold = sim_grains_settle_hold(s);
-  double slow_since = -1.0; /* when the largest speed last fell below settle_speed (< 0: it is above) */
+  if (!st->resumed) {
+    st->stage = SIM_SETTLE_GRAINS;
+    st->moved = 0;
+    st->slow_since = -1.0; /* when the largest speed last fell below settle_speed (< 0: it is above) */
+  }
+  st->resumed = 0;
   /* the speed is checked every few steps: its sum costs as much as a step */
   const int64_t check_every = 50;
   while (s->t < tc->settle * (1.0 - 1e-12)) {
@@ -321,11 +326,11 @@ int sim_grains_settle(struct sim *s, struct core_err *err) {
     if (s->step % check_every) continue;
     const double v = max_speed(&s->solid);
     if (v > tc->settle_speed) {
-      moved = 1;
-      slow_since = -1.0;
-    } else if (moved) {
-      if (slow_since < 0.0) slow_since = s->t;
-      if (s->t - slow_since >= hold) break;
+      st->moved = 1;
+      st->slow_since = -1.0;
+    } else if (st->moved) {
+      if (st->slow_since < 0.0) st->slow_since = s->t;
+      if (s->t - st->slow_since >= hold) break;
     }
   }
   s->settle_time = s->t;

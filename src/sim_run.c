@@ -583,24 +583,111 @@ static void prune_checkpoints(const char *dir, int keep) {
   free(steps);
 }
 
+/* ------------------------------------------------------------------------ */
+/* settle checkpoints: settle_grains_STEP.ckpt, settle_liquid_STEP.ckpt       */
+
+/* The settling stages' names in the files, by enum sim_settle_stage. */
+static const char *const settle_stage_name[] = {"", "grains", "liquid"};
+
+struct settle_file {
+  int stage; /* enum sim_settle_stage: a later stage is newer whatever its step */
+  long long step;
+};
+
+static int parse_settle_name(const char *name, struct settle_file *f) {
+  for (int st = SIM_SETTLE_GRAINS; st <= SIM_SETTLE_LIQUID; st++) {
+    char prefix[32];
+    snprintf(prefix, sizeof prefix, "settle_%s_", settle_stage_name[st]);
+    const size_t n = strlen(prefix);
+    if (strncmp(name, prefix, n)) continue;
+    int used = 0;
+    if (sscanf(name + n, "%lld%n", &f->step, &used) != 1 || f->step < 0 || strcmp(name + n + used, ".ckpt")) return 0;
+    f->stage = st;
+    return 1;
+  }
+  return 0;
+}
+
+static void settle_path(char *out, size_t len, const char *dir, const struct settle_file *f) {
+  snprintf(out, len, "%s/settle_%s_%09lld.ckpt", dir, settle_stage_name[f->stage], f->step);
+}
+
+static int settle_newer(const struct settle_file *a, const struct settle_file *b) {
+  return a->stage != b->stage ? a->stage > b->stage : a->step > b->step;
+}
+
+/* The settle checkpoints of dir, newest first; returns how many (malloc'ed). */
+static int list_settle_checkpoints(const char *dir, struct settle_file **files) {
+  DIR *d = opendir(dir);
+  int n = 0, cap = 0;
+  *files = NULL;
+  if (!d) return 0;
+  struct dirent *e;
+  while ((e = readdir(d))) {
+    struct settle_file f;
+    if (!parse_settle_name(e->d_name, &f)) continue;
+    if (n == cap) *files = core_realloc(*files, (size_t)(cap = cap ? 2 * cap : 16) * sizeof **files);
+    (*files)[n++] = f;
+  }
+  closedir(d);
+  for (int i = 1; i < n; i++)
+    for (int j = i; j > 0 && settle_newer(&(*files)[j], &(*files)[j - 1]); j--) {
+      struct settle_file t = (*files)[j];
+      (*files)[j] = (*files)[j - 1];
+      (*files)[j - 1] = t;
+    }
+  return n;
+}
+
+/* Keeps the newest `keep` settle checkpoints of dir (0: none, once the run's
+ * own checkpoint of the settled state exists). */
+static void prune_settle_checkpoints(const char *dir, int keep) {
+  struct settle_file *f;
+  const int n = list_settle_checkpoints(dir, &f);
+  for (int i = keep; i < n; i++) {
+    char path[4200];
+    settle_path(path, sizeof path, dir, &f[i]);
+    (void)remove(path);
+  }
+  free(f);
+}
+
+/* 1 if the checkpoint at path opens intact; else names it on warn and
+ * leaves the reason in err. */
+static int intact(const char *dir, const char *path, FILE *warn, struct core_err *err) {
+  struct io_ckpt_reader r;
+  struct core_err e;
+  if (io_ckpt_open(&r, path, &e) == CORE_OK) {
+    io_ckpt_close(&r);
+    return 1;
+  }
+  if (warn) fprintf(warn, "demsph: skipping %s\n", e.msg);
+  core_fail(err, CORE_ERR_INPUT, "%s: no intact checkpoint to resume from (the newest: %s)", dir, e.msg);
+  return 0;
+}
+
+/* The run's own checkpoints first: any of them is past every settling
+ * stage; without one, the newest settle checkpoint (a run stopped while it
+ * settled). */
 int sim_newest_checkpoint(const char *dir, char *path, size_t len, FILE *warn, struct core_err *err) {
   long long *steps;
   const int n = list_checkpoints(dir, &steps);
-  int rc = core_fail(err, CORE_ERR_INPUT, "%s: no checkpoint_*.ckpt to resume from", dir);
-  for (int i = 0; i < n; i++) {
+  int found = 0;
+  core_fail(err, CORE_ERR_INPUT, "%s: no checkpoint_*.ckpt or settle_*.ckpt to resume from", dir);
+  for (int i = 0; i < n && !found; i++) {
     ckpt_path(path, len, dir, steps[i]);
-    struct io_ckpt_reader r;
-    struct core_err e;
-    if (io_ckpt_open(&r, path, &e) == CORE_OK) {
-      io_ckpt_close(&r);
-      rc = CORE_OK;
-      break;
-    }
-    if (warn) fprintf(warn, "demsph: skipping %s\n", e.msg);
-    rc = core_fail(err, CORE_ERR_INPUT, "%s: no intact checkpoint to resume from (the newest: %s)", dir, e.msg);
+    found = intact(dir, path, warn, err);
   }
   free(steps);
-  return rc;
+  if (n > 0) return found ? CORE_OK : CORE_ERR_INPUT;
+  struct settle_file *f;
+  const int m = list_settle_checkpoints(dir, &f);
+  for (int i = 0; i < m && !found; i++) {
+    settle_path(path, len, dir, &f[i]);
+    found = intact(dir, path, warn, err);
+  }
+  free(f);
+  return found ? CORE_OK : CORE_ERR_INPUT;
 }
 
 int sim_resume_check(const struct config_case *cfg, struct io_ckpt_reader *r, int force, FILE *report,
@@ -641,6 +728,27 @@ int sim_resume_check(const struct config_case *cfg, struct io_ckpt_reader *r, in
   return rc;
 }
 
+/* Writes the checkpoint at path: its header, the case, the state, and with
+ * `o` the run loop's outputs (NULL: a settle checkpoint, before any). */
+static int write_state(const struct sim *s, const char *path, const char *case_text, const char *physics_text,
+                       uint64_t physics_hash, const struct run_out *o, struct core_err *err) {
+  struct io_ckpt_info info;
+  memset(&info, 0, sizeof info);
+  snprintf(info.code_version, sizeof info.code_version, "%s", DEMSPH_VERSION);
+  info.case_hash = s->cfg->hash;
+  info.physics_hash = physics_hash;
+  info.step = s->step;
+  info.time = s->t;
+  struct io_ckpt_writer w;
+  int rc = io_ckpt_create(&w, path, &info, err);
+  if (rc) return rc;
+  io_ckpt_block(&w, "case", case_text, strlen(case_text));
+  io_ckpt_block(&w, "physics", physics_text, strlen(physics_text));
+  sim_ckpt_put(s, &w);
+  if (o) put_run(o, &w);
+  return io_ckpt_commit(&w, err);
+}
+
 /* Writes PREFIX_STEP.ckpt (checkpoint_ or crash_) with the state and the
  * run loop's, then keeps the newest checkpoints. */
 static int write_checkpoint(const struct sim *s, struct run_out *o, const char *prefix, struct core_err *err) {
@@ -648,22 +756,8 @@ static int write_checkpoint(const struct sim *s, struct run_out *o, const char *
   char path[4200];
   if (!strcmp(prefix, "checkpoint")) ckpt_path(path, sizeof path, o->dir, (long long)s->step);
   else snprintf(path, sizeof path, "%s/%s_%09lld.ckpt", o->dir, prefix, (long long)s->step);
-  struct io_ckpt_info info;
-  memset(&info, 0, sizeof info);
-  snprintf(info.code_version, sizeof info.code_version, "%s", DEMSPH_VERSION);
-  info.case_hash = cfg->hash;
-  info.physics_hash = o->physics_hash;
-  info.step = s->step;
-  info.time = s->t;
   const double t0 = core_time();
-  struct io_ckpt_writer w;
-  int rc = io_ckpt_create(&w, path, &info, err);
-  if (rc) return rc;
-  io_ckpt_block(&w, "case", o->case_text, strlen(o->case_text));
-  io_ckpt_block(&w, "physics", o->physics_text, strlen(o->physics_text));
-  sim_ckpt_put(s, &w);
-  put_run(o, &w);
-  rc = io_ckpt_commit(&w, err);
+  int rc = write_state(s, path, o->case_text, o->physics_text, o->physics_hash, o, err);
   if (rc) return rc;
   if (!strcmp(prefix, "checkpoint")) prune_checkpoints(o->dir, cfg->checkpoint.keep);
   struct stat st;
@@ -671,6 +765,18 @@ static int write_checkpoint(const struct sim *s, struct run_out *o, const char *
           (long long)s->step, s->t, stat(path, &st) == 0 ? (double)st.st_size / 1e6 : 0.0, core_time() - t0);
   o->ckpt_wall = core_time();
   return CORE_OK;
+}
+
+int sim_write_settle_checkpoint(const struct sim *s, const char *dir, char *path, size_t len, struct core_err *err) {
+  CORE_ASSERT(s->settle.stage == SIM_SETTLE_GRAINS || s->settle.stage == SIM_SETTLE_LIQUID);
+  const struct settle_file f = {(int)s->settle.stage, (long long)s->step};
+  settle_path(path, len, dir, &f);
+  char *case_text = config_dump(s->cfg), *physics_text = config_dump_physics(s->cfg);
+  int rc = write_state(s, path, case_text, physics_text, XXH64(physics_text, strlen(physics_text), 0), NULL, err);
+  free(case_text);
+  free(physics_text);
+  if (!rc) prune_settle_checkpoints(dir, s->cfg->checkpoint.keep);
+  return rc;
 }
 
 static int ckpt_due(const struct sim *s, const struct run_out *o) {
@@ -737,8 +843,10 @@ static int start_fresh(struct sim *s, struct run_out *o, struct core_err *err) {
   /* the settled state is worth keeping: a run (or a study of several) can
    * start from it again without settling */
   const struct config_time *tc = &s->cfg->time;
-  if (!rc && (tc->settle > 0.0 || (s->coupled && tc->settle_liquid > 0.0)))
+  if (!rc && (tc->settle > 0.0 || (s->coupled && tc->settle_liquid > 0.0))) {
     rc = write_checkpoint(s, o, "checkpoint", err);
+    if (!rc) prune_settle_checkpoints(o->dir, 0); /* this one replaces them */
+  }
   return rc;
 }
 

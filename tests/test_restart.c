@@ -313,27 +313,86 @@ Test(restart, sigterm_stops_with_143_and_a_valid_checkpoint, .timeout = 600) {
   remove_tree(dir);
 }
 
-/* Ctrl-C in a settling stage (before t = 0, no checkpoint to write yet): the
- * program says where it stopped and exits 130 instead of dying silently. */
-Test(restart, sigint_in_the_settling_stage_stops_with_130_and_a_message, .timeout = 300) {
-  char dir[64], sub[128], out[8192];
+/* The state blocks of two checkpoints hold the same bytes (the outputs' blocks aside). */
+static void assert_same_state(const char *pa, const char *pb) {
+  struct io_ckpt_reader ra, rb;
+  struct core_err err;
+  cr_assert_eq(io_ckpt_open(&ra, pa, &err), 0, "%s", err.msg);
+  cr_assert_eq(io_ckpt_open(&rb, pb, &err), 0, "%s", err.msg);
+  cr_assert_eq(ra.n_entry, rb.n_entry);
+  int compared = 0;
+  for (int i = 0; i < ra.n_entry; i++) {
+    if (is_output_block(ra.entry[i].name)) continue;
+    cr_assert_str_eq(ra.entry[i].name, rb.entry[i].name);
+    cr_assert_eq(ra.entry[i].len, rb.entry[i].len, "block %s", ra.entry[i].name);
+    cr_assert_eq(ra.entry[i].sum, rb.entry[i].sum, "block %s differs after the restart", ra.entry[i].name);
+    compared++;
+  }
+  cr_assert_geq(compared, 10);
+  io_ckpt_close(&ra);
+  io_ckpt_close(&rb);
+}
+
+/* A signal at a random moment of a settling stage writes a settle
+ * checkpoint of it and exits 128 + the signal; --resume goes on with the
+ * stage where it stood, then with the run, and 5 steps after the release the
+ * state is the straight run's bit for bit (the stopped run on 1 thread, the
+ * other two on 2). `stage` names the stage's progress line, `file` its
+ * checkpoint's name. */
+static void stop_in_settling(const char *opts, const char *stage, int sig, const char *file, unsigned seed) {
+  char dir[64], a[128], b[128], out[8192], extra[1024];
   tmpdir(dir, sizeof dir);
-  snprintf(sub, sizeof sub, "%s/run", dir);
-  unsigned seed = (unsigned)time(NULL) ^ 0x5bd1e995u;
-  /* a liquid settling stage far longer than the test waits */
-  pid_t pid = start_run(sub, "--set time.settle=0 --set time.settle_liquid=100");
-  wait_for_line(sub, "stderr.txt", pid, "settles");
+  snprintf(a, sizeof a, "%s/straight", dir);
+  snprintf(b, sizeof b, "%s/stopped", dir);
+  /* the straight run writes settle checkpoints on its wall-clock schedule
+   * (not by checkpoint.every_steps, 10 in this case), and drops them once it
+   * has the settled state's */
+  snprintf(extra, sizeof extra, "%s --set time.max_steps=5 --set checkpoint.every_seconds=0.3", opts);
+  cr_assert_eq(run_case(a, 2, extra, out, sizeof out), 0, "%s", out);
+  cr_assert(strstr(out, "demsph: settle checkpoint") != NULL, "%s", out);
+  cr_assert_eq(count_matching(a, "settle_"), 0);
+  snprintf(extra, sizeof extra,
+           "%s --set time.max_steps=5 --set checkpoint.every_steps=0 --set checkpoint.every_seconds=0 "
+           "--set output.log_interval=0.05",
+           opts);
+  pid_t pid = start_run(b, extra);
+  wait_for_line(b, "stderr.txt", pid, stage);
   random_pause(&seed);
-  cr_assert_eq(kill(pid, SIGINT), 0);
+  cr_assert_eq(kill(pid, sig), 0);
   int st;
   cr_assert_eq(waitpid(pid, &st, 0), pid);
-  cr_assert(WIFEXITED(st) && WEXITSTATUS(st) == 130, "exit status %d (signalled: %d)",
+  cr_assert(WIFEXITED(st) && WEXITSTATUS(st) == 128 + sig, "exit status %d (signalled: %d)",
             WIFEXITED(st) ? WEXITSTATUS(st) : -1, WIFSIGNALED(st));
-  read_stderr(sub, out, sizeof out);
-  cr_assert(strstr(out, "time.settle_liquid") && strstr(out, "stopped by a signal"), "%s", out);
-  cr_assert_eq(count_matching(sub, ".ckpt"), 0, "a checkpoint of an unsettled state");
-  cr_assert_eq(count_matching(sub, ".tmp."), 0, "a partial file was left behind");
+  read_stderr(b, out, sizeof out);
+  cr_assert(strstr(out, "stopped by a signal") && strstr(out, "its state is in") && strstr(out, "--resume"), "%s",
+            out);
+  cr_assert_eq(count_matching(b, ".ckpt"), 1, "one checkpoint, the signal's:\n%s", out);
+  cr_assert_eq(count_matching(b, file), 1, "no %s*:\n%s", file, out);
+  cr_assert_eq(count_matching(b, ".tmp."), 0, "a partial file was left behind");
+
+  snprintf(extra, sizeof extra, "%s --set time.max_steps=5 --resume %s", opts, b);
+  cr_assert_eq(run_case(b, 2, extra, out, sizeof out), 0, "%s", out);
+  cr_assert(strstr(out, "continuing the settling from") != NULL, "%s", out);
+  /* the settled state's checkpoint replaces the settle checkpoints */
+  cr_assert_eq(count_matching(b, "settle_"), 0);
+  char pa[256], pb[256];
+  snprintf(pa, sizeof pa, "%s/checkpoint_000000005.ckpt", a);
+  snprintf(pb, sizeof pb, "%s/checkpoint_000000005.ckpt", b);
+  assert_same_state(pa, pb);
   remove_tree(dir);
+}
+
+/* Ctrl-C while the grains settle behind the drum's wall (settle_speed so low
+ * that the stage runs its whole time.settle, ~3 s of wall time). */
+Test(restart, sigint_while_the_grains_settle_resumes_bit_for_bit, .timeout = 300) {
+  stop_in_settling("--set time.settle=6 --set time.settle_speed=1e-9", "time.settle: the settling stage", SIGINT,
+                   "settle_grains_", (unsigned)time(NULL) ^ 0x5bd1e995u);
+}
+
+/* SIGTERM while the liquid settles around the settled grains. */
+Test(restart, sigterm_while_the_liquid_settles_resumes_bit_for_bit, .timeout = 300) {
+  stop_in_settling("--set time.settle_liquid=3", "time.settle_liquid: the liquid's settling", SIGTERM,
+                   "settle_liquid_", (unsigned)time(NULL) ^ 0x2545f491u);
 }
 
 /* A complete VTK file ends with its closing tag. */
