@@ -38,7 +38,7 @@ struct sim_failure {
   char field[32];     /* the quantity that failed: position, velocity, acceleration, density,
                        * spin, force, overlap, contacts, dt, ... ("" if unknown) */
   double x, y, z;     /* where [m]: the particle's position; NaN where there is none */
-  char crash[192];    /* the crash_*.vtp files written (names in the output directory, ", "
+  char crash[192];    /* the crash files written (names in the output directory, ", "
                        * between them); "" if none */
 };
 struct sim;
@@ -222,9 +222,10 @@ int sim_frame_solid_fields(const struct sim *s, struct io_field *fl);
 
 /* --- what is written when a run fails (sim_crash.c) --- */
 /* Writes OUTDIR/crash_STEP_fluid.vtp (liquid) and/or crash_STEP_solid.vtp
- * (grains): the particles within sim_crash_radius of the failure's position
- * (all of them if it has none), with the fields of the normal frames and their
- * `distance` from it. The names written go to `names` (", " between them). */
+ * (grains), with output.hdf5 also crash_STEP_SET.h5 and its one-frame
+ * crash_STEP_SET.xmf: the particles within sim_crash_radius of the failure's
+ * position (all of them if it has none), with the fields of the normal frames
+ * and their `distance` from it. The names written go to `names` (", " between them). */
 int sim_crash_write(const struct sim *s, const struct sim_failure *f, const char *outdir, const char *comment,
                     char *names, size_t names_len, struct core_err *err);
 /* Radius of the neighbourhood written [m]: 3 kernel supports of the liquid

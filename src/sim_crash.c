@@ -1,6 +1,6 @@
 /* sim_crash: what a failed run leaves besides its last frame — the
- * neighbourhood of the failure, crash_STEP_fluid.vtp and crash_STEP_solid.vtp,
- * so that the particle that broke can be looked at in ParaView without
+ * neighbourhood of the failure, crash_STEP_fluid.vtp and crash_STEP_solid.vtp
+ * (with output.hdf5 also as .h5 with an .xmf), so that the particle that broke can be looked at in ParaView without
  * loading the whole state. One file per particle set, as the normal frames:
  * the two sets have different fields, and one PolyData piece holds one list
  * of point fields. Runs once, after the step loop: it may allocate. */
@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "io.h"
+#include "io_h5.h"
 #include "sim.h"
 
 double sim_crash_radius(const struct sim *s) {
@@ -66,11 +67,31 @@ static int gather_fields(const struct io_field *in, int n_fields, const size_t *
 
 #define CRASH_MAX_FIELDS (SIM_FRAME_FIELDS_MAX + 1) /* the frames' and the acceleration */
 
+/* With output.hdf5 the neighbourhood also as BASE.h5 and its one-frame
+ * XDMF series BASE.xmf (what ParaView opens), as the run's frames are. */
+static int write_set_h5(const char *dir, const char *base, const struct sim_failure *f, size_t m, const double *x,
+                        const double *y, const double *z, const struct io_field *fields, int n_fields,
+                        const char *comment, struct core_err *err) {
+  char name[128], path[4200];
+  snprintf(name, sizeof name, "%s.h5", base);
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  int rc = io_h5_write_points(path, m, x, y, z, fields, n_fields, f->time, f->step, comment, err);
+  if (rc) return rc;
+  struct io_h5_series series;
+  snprintf(path, sizeof path, "%s/%s.xmf", dir, base);
+  io_h5_series_init(&series, path, comment);
+  rc = io_h5_series_add(&series, f->time, name, m, fields, n_fields, err);
+  io_h5_series_free(&series);
+  return rc;
+}
+
 /* One particle set's neighbourhood: the fields of its normal frame plus
- * `distance`, in PATH. */
-static int write_set(const char *path, const struct sim_failure *f, double r, size_t n, const double *x,
-                     const double *y, const double *z, const struct io_field *fields, int n_fields,
+ * `distance`, in DIR/BASE.vtp (and BASE.h5 + BASE.xmf with `h5`). */
+static int write_set(const char *dir, const char *base, int h5, const struct sim_failure *f, double r, size_t n,
+                     const double *x, const double *y, const double *z, const struct io_field *fields, int n_fields,
                      const char *comment, struct core_err *err) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/%s.vtp", dir, base);
   size_t *sel = core_alloc((n > 0 ? n : 1) * sizeof *sel);
   double *dist = core_alloc((n > 0 ? n : 1) * sizeof *dist);
   const size_t m = select_near(f, r, n, x, y, z, sel, dist);
@@ -83,6 +104,8 @@ static int write_set(const char *path, const struct sim_failure *f, double r, si
   nb += gather_fields(&pos, 1, sel, m, &gpos, bufs + nb);
   all[n_fields] = (struct io_field){"distance", IO_F64, 1, {dist, NULL, NULL}, 0};
   int rc = io_write_vtp_points(path, m, gpos.comp[0], gpos.comp[1], gpos.comp[2], all, n_fields + 1, comment, err);
+  if (!rc && h5)
+    rc = write_set_h5(dir, base, f, m, gpos.comp[0], gpos.comp[1], gpos.comp[2], all, n_fields + 1, comment, err);
   for (int k = 0; k < nb; k++) free(bufs[k]);
   free(sel);
   free(dist);
@@ -101,23 +124,25 @@ int sim_crash_write(const struct sim *s, const struct sim_failure *f, const char
                     char *names, size_t names_len, struct core_err *err) {
   const double r = sim_crash_radius(s);
   struct io_field fl[CRASH_MAX_FIELDS];
-  char name[96], path[4200];
+  char base[96];
+  const int h5 = s->cfg->output.hdf5;
   int rc = CORE_OK;
   size_t len = 0;
   if (names_len) names[0] = '\0';
   for (int set = 0; set < 2 && !rc; set++) {
     if (set == 0 ? !s->has_fluid : !s->has_grains) continue;
-    snprintf(name, sizeof name, "crash_%06lld_%s.vtp", (long long)f->step, set == 0 ? "fluid" : "solid");
-    snprintf(path, sizeof path, "%s/%s", outdir, name);
+    snprintf(base, sizeof base, "crash_%06lld_%s", (long long)f->step, set == 0 ? "fluid" : "solid");
     if (set == 0) {
       const struct part_fluid *p = &s->fluid;
-      rc = write_set(path, f, r, p->n_local, p->x, p->y, p->z, fl, fluid_fields(s, fl), comment, err);
+      rc = write_set(outdir, base, h5, f, r, p->n_local, p->x, p->y, p->z, fl, fluid_fields(s, fl), comment, err);
     } else {
       const struct part_solid *p = &s->solid;
-      rc = write_set(path, f, r, p->n_local, p->x, p->y, p->z, fl, sim_frame_solid_fields(s, fl), comment, err);
+      rc = write_set(outdir, base, h5, f, r, p->n_local, p->x, p->y, p->z, fl, sim_frame_solid_fields(s, fl), comment,
+                     err);
     }
-    if (!rc && len < names_len)
-      len += (size_t)snprintf(names + len, names_len - len, "%s%s", len ? ", " : "", name);
+    for (int k = 0; k < (h5 ? 3 : 1) && !rc && len < names_len; k++)
+      len += (size_t)snprintf(names + len, names_len - len, "%s%s.%s", len ? ", " : "", base,
+                              k == 0 ? "vtp" : k == 1 ? "xmf" : "h5");
   }
   return rc;
 }

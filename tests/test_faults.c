@@ -8,6 +8,7 @@
 #include <criterion/criterion.h>
 
 #include "files.h"
+#include "io_h5.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -152,6 +153,48 @@ Test(faults, unstable_run_exits_3_with_message_crash_file_and_last_state) {
   char *log = slurp(path, NULL);
   cr_assert(strstr(log, "UNSTABLE at step ") != NULL && strstr(log, want) != NULL, "%s", log);
   free(log);
+  rmtree(dir);
+}
+
+/* With output.hdf5 the neighbourhood also comes as crash_STEP_fluid.h5 with
+ * its one-frame .xmf (as the run's frames): the same points and distances as
+ * the .vtp, named in the message, listed in the manifest. */
+Test(faults, crash_files_in_hdf5_too) {
+  char dir[64], out[8192], path[512];
+  tmpdir(dir, sizeof dir);
+  cr_assert_eq(run_case(dir, UNSTABLE, "--set output.hdf5=true", out, sizeof out), 3, "%s", out);
+  struct failure_line f;
+  parse_failure(out, &f);
+  char base[64], want[256];
+  snprintf(base, sizeof base, "crash_%06lld_fluid", f.step);
+  snprintf(want, sizeof want, "%s.vtp, %s.xmf, %s.h5", base, base, base);
+  cr_assert(strstr(out, want) != NULL, "%s", out);
+  snprintf(path, sizeof path, "%s/run/%s.vtp", dir, base);
+  const long n = check_crash_vtp(path, 0.036);
+  snprintf(path, sizeof path, "%s/run/%s.h5", dir, base);
+  double *d;
+  size_t m;
+  int nc;
+  struct core_err err;
+  cr_assert_eq(io_h5_read(path, "distance", &d, &m, &nc, &err), CORE_OK, "%s", err.msg);
+  cr_assert(m == (size_t)n && nc == 1, "%zu distances for %ld points", m, n);
+  int has_zero = 0;
+  for (size_t i = 0; i < m; i++) {
+    cr_assert(d[i] >= 0.0 && d[i] <= 0.036 * 1.0001, "point %zu at %g", i, d[i]);
+    has_zero |= d[i] == 0.0;
+  }
+  cr_assert(has_zero, "the failing particle itself is missing");
+  free(d);
+  snprintf(path, sizeof path, "%s/run/%s.xmf", dir, base);
+  char *xmf = slurp(path, NULL);
+  snprintf(want, sizeof want, "%s.h5:/distance", base);
+  cr_assert(strstr(xmf, want) != NULL, "%s", xmf);
+  free(xmf);
+  snprintf(path, sizeof path, "%s/run/manifest.csv", dir);
+  char *man = slurp(path, NULL);
+  snprintf(want, sizeof want, "%s.h5,", base);
+  cr_assert(strstr(man, want) != NULL, "%s", man);
+  free(man);
   rmtree(dir);
 }
 
