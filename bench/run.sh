@@ -3,6 +3,10 @@
 # fixed number of steps, with 1 and 2 threads. Prints the median over RUNS of
 # the step-loop throughput and the peak memory, as parseable lines:
 #   particle_steps_per_s_threads1=...  peak_rss_mb_threads1=...  bytes_per_particle_threads1=...
+# and, to tell the memory that grows with the particles from the fixed part
+# (the program, its shared libraries, buffers of a fixed size),
+#   bytes_per_particle_marginal=...  peak RSS growth per particle between DX
+#                                    and a coarser lattice (1.26 DX, ~half the particles)
 # Usage: bench/run.sh [RUNS=3] [STEPS=200] [DX=0.0015]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,3 +34,11 @@ for threads in 1 2; do
   echo "peak_rss_mb_threads$threads=$rss"
   echo "bytes_per_particle_threads$threads=$(awk -v r="$rss" -v n="$n" 'BEGIN {printf "%.0f", r*1e6/n}')"
 done
+# memory only: a few steps at the coarser lattice, 2 threads as above
+"$BIN" run cases/dambreak-water.yaml -o "$OUT/coarse" --threads 2 \
+  --set fluid.dx="$(awk -v d="$DX" 'BEGIN {print 1.26 * d}')" --set time.max_steps=20 --set time.end=10 \
+  --set output.interval=10 --set output.vtk=false >/dev/null 2>"$OUT/stderr" || { cat "$OUT/stderr"; exit 1; }
+rss_c="$(grep '^done:' "$OUT/coarse/run.log" | sed 's/.*peak_rss_mb=\([^,]*\).*/\1/')"
+n_c="$(grep -o 'liquid: [0-9]* particles' "$OUT/coarse/run.log" | grep -o '[0-9]*')"
+echo "bytes_per_particle_marginal=$(awk -v r="$rss" -v n="$n" -v rc="$rss_c" -v nc="$n_c" \
+  'BEGIN {printf "%.0f", (r - rc)*1e6/(n - nc)}') (peak RSS $rss_c MB at $n_c particles)"

@@ -295,7 +295,8 @@ static void deposit_liquid(const struct diag_avg *a, const struct avg_slab *sl, 
     /* dens is the mixture density n = ε ρ: m/n is the space the particle
      * stands for (grains included), ε m/n the liquid's own volume in it */
     const double share = m / f->dens[i];
-    const double q[6] = {f->eps[i] * share, share, m, m * f->vx[i], m * f->vy[i], m * f->vz[i]};
+    const double eps = f->eps ? f->eps[i] : 1.0; /* no voidage held: no grains */
+    const double q[6] = {eps * share, share, m, m * f->vx[i], m * f->vy[i], m * f->vz[i]};
     deposit(a, sl, t, x, share, q);
   }
 }

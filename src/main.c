@@ -293,7 +293,7 @@ static void print_check(const struct sim *s) {
                                          : " (no particle frames: output.vtk and output.hdf5 off)");
   print_check_checkpoints(c, s);
   printf("memory        %.1f MB (%d bytes per liquid particle, %d per grain, + grids)\n",
-         (double)sim_bytes(s) / 1e6, PART_FLUID_BYTES_HELD(s->fluid.grain_fields), PART_SOLID_BYTES);
+         (double)sim_bytes(s) / 1e6, PART_FLUID_BYTES_HELD(s->fluid.grain_fields, s->fluid.wall_motion_fields), PART_SOLID_BYTES);
   printf("case hash     %016llx\n", (unsigned long long)c->hash);
 }
 

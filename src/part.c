@@ -19,10 +19,14 @@ static void f64_slots(struct part_fluid *p, double **slot[PART_FLUID_N_F64]) {
   memcpy(slot, list, sizeof list);
 }
 
-/* Whether the store holds the array of slot q: the grains' acceleration only
- * with grain_fields (a liquid-only run saves its 24 bytes per particle). */
+/* Whether the store holds the array of slot q: the voidage and the grains'
+ * acceleration only with grain_fields (a liquid-only run saves their 32 bytes
+ * per particle), the wall's velocity only with wall_motion_fields (24 bytes
+ * where every wall stands still). */
 static int f64_held(const struct part_fluid *p, double **q) {
-  return p->grain_fields || (q != &p->cax && q != &p->cay && q != &p->caz);
+  if (q == &p->eps || q == &p->cax || q == &p->cay || q == &p->caz) return p->grain_fields;
+  if (q == &p->uwx || q == &p->uwy || q == &p->uwz) return p->wall_motion_fields;
+  return 1;
 }
 
 void part_fluid_f64_arrays(struct part_fluid *p, double **a) {

@@ -16,7 +16,8 @@ struct part_fluid {
   size_t n;       /* particles held (owned + ghosts) */
   size_t n_local; /* owned particles */
   size_t cap;     /* allocated length of every array */
-  int grain_fields; /* 1: cax, cay, caz are held (runs with grains; set before the first reserve) */
+  int grain_fields;       /* 1: eps, cax, cay, caz are held (runs with grains; set before the first reserve) */
+  int wall_motion_fields; /* 1: uwx, uwy, uwz are held (walls that move; set before the first reserve) */
   double *x, *y, *z;       /* position [m] */
   double *vx, *vy, *vz;    /* velocity carried by the integrator [m/s] */
   double *wx, *wy, *wz;    /* velocity at which forces are evaluated (predicted) [m/s] */
@@ -31,9 +32,11 @@ struct part_fluid {
   double *ggx, *ggy, *ggz; /* ∇γ [1/m] */
   double *phi;             /* distance to the nearest wall [m] */
   double *nx, *ny, *nz;    /* wall normal ∇φ at the particle (into the domain) */
-  double *uwx, *uwy, *uwz; /* velocity of the nearest wall at its nearest point (0: static walls) [m/s] */
+  double *uwx, *uwy, *uwz; /* velocity of the nearest wall at its nearest point [m/s];
+                            * NULL unless wall_motion_fields: static walls have none */
   double *wshear;          /* n·S of the last force sweep: the wall shear's weight (sph_iact.h) [1/m] */
-  double *eps;             /* voidage ε = 1 − solid fraction of the grains around (1 without grains) */
+  double *eps;             /* voidage ε = 1 − solid fraction of the grains around;
+                            * NULL unless grain_fields (ε = 1 without grains) */
   double *cax, *cay, *caz; /* acceleration by the grains (pressure + drag pair reactions) [m/s^2];
                             * NULL unless grain_fields: a liquid-only run does not carry them */
   int32_t *n_nbr;          /* liquid neighbours within the support (diagnostics) */
@@ -42,12 +45,16 @@ struct part_fluid {
 
 /* Number of per-particle arrays of each type (for the memory estimate and for
  * permuting every array in one place); PART_FLUID_N_GRAIN_F64 of the doubles
- * (the grains' acceleration) only with grain_fields. */
+ * (the voidage, the grains' acceleration) only with grain_fields,
+ * PART_FLUID_N_MOTION_F64 (the wall's velocity) only with wall_motion_fields. */
 #define PART_FLUID_N_F64 36
-#define PART_FLUID_N_GRAIN_F64 3
+#define PART_FLUID_N_GRAIN_F64 4
+#define PART_FLUID_N_MOTION_F64 3
 #define PART_FLUID_BYTES (PART_FLUID_N_F64 * 8 + 4 + 8)
-/* Bytes per particle of a store with or without the grains' fields. */
-#define PART_FLUID_BYTES_HELD(grain_fields) (PART_FLUID_BYTES - ((grain_fields) ? 0 : PART_FLUID_N_GRAIN_F64 * 8))
+/* Bytes per particle of a store with or without the grains' and the moving walls' fields. */
+#define PART_FLUID_BYTES_HELD(grain_fields, motion_fields)                                                           \
+  (PART_FLUID_BYTES - ((grain_fields) ? 0 : PART_FLUID_N_GRAIN_F64 * 8) -                                          \
+   ((motion_fields) ? 0 : PART_FLUID_N_MOTION_F64 * 8))
 
 void part_fluid_init(struct part_fluid *p);
 void part_fluid_reserve(struct part_fluid *p, size_t cap);
@@ -56,7 +63,7 @@ void part_fluid_free(struct part_fluid *p);
  * what the run needs). */
 void part_fluid_fit(struct part_fluid *p);
 /* Pointers to every double array in a fixed order (PART_FLUID_N_F64 of them;
- * NULL for the grains' acceleration without grain_fields). */
+ * NULL for those the store does not hold: PART_FLUID_BYTES_HELD). */
 void part_fluid_f64_arrays(struct part_fluid *p, double **arrays);
 
 /* Reorders particles [0, n) so that new index i holds old index perm[i];

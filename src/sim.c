@@ -362,6 +362,7 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
   s->has_grains = cfg->grains.present;
   s->coupled = s->has_fluid && s->has_grains;
   s->fluid.grain_fields = s->coupled; /* before the store's first reserve */
+  s->fluid.wall_motion_fields = geom_motion_any(&cfg->walls);
   s->walls_now = &cfg->walls;
   build_run_walls(s);
   if (s->has_grains && (rc = sim_grains_setup(s, err))) return rc;
@@ -376,7 +377,8 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
   if ((rc = choose_sound_speed(s, err))) return rc;
   part_fluid_fit(&s->fluid);
   struct part_fluid *p = &s->fluid;
-  for (size_t a = 0; a < p->n; a++) p->eps[a] = 1.0;
+  if (p->eps)
+    for (size_t a = 0; a < p->n; a++) p->eps[a] = 1.0;
 
   /* the liquid's walls are those of the run: gates stand for the grains' settling only */
   const struct geom *walls = sim_liquid_walls(s);
@@ -419,7 +421,7 @@ static size_t mesh_bytes(const struct sim *s) {
 }
 
 size_t sim_bytes(const struct sim *s) {
-  return mesh_bytes(s) + s->fluid.cap * PART_FLUID_BYTES_HELD(s->fluid.grain_fields) + nbr_grid_bytes(&s->grid) +
+  return mesh_bytes(s) + s->fluid.cap * PART_FLUID_BYTES_HELD(s->fluid.grain_fields, s->fluid.wall_motion_fields) + nbr_grid_bytes(&s->grid) +
          geom_gamma_bytes(&s->gamma) + s->solid.cap * PART_SOLID_BYTES + (s->has_grains ? dem_bytes(&s->dem) : 0) +
          (s->coupled ? couple_bytes(&s->couple) + geom_gamma_bytes(&s->gamma_v) + 2 * s->fluid.cap * 8 : 0);
 }

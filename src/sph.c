@@ -23,12 +23,31 @@ static void store_wall_sample(const struct sph_params *prm, struct part_fluid *p
   p->ggx[a] = s->grad_gamma[0];
   p->ggy[a] = s->grad_gamma[1];
   p->ggz[a] = s->grad_gamma[2];
-  p->uwx[a] = s->wall_vel[0];
-  p->uwy[a] = s->wall_vel[1];
-  p->uwz[a] = s->wall_vel[2];
+  if (p->uwx) {
+    p->uwx[a] = s->wall_vel[0];
+    p->uwy[a] = s->wall_vel[1];
+    p->uwz[a] = s->wall_vel[2];
+  }
   p->wsx[a] = m[0] * g[0] + m[3] * g[1] + m[4] * g[2];
   p->wsy[a] = m[3] * g[0] + m[1] * g[1] + m[5] * g[2];
   p->wsz[a] = m[4] * g[0] + m[5] * g[1] + m[2] * g[2];
+}
+
+/* The velocity of particle a's nearest wall (0: the store holds none, every
+ * wall stands still). */
+static inline void wall_velocity(const struct part_fluid *p, size_t a, double u[3]) {
+  u[0] = p->uwx ? p->uwx[a] : 0.0;
+  u[1] = p->uwx ? p->uwy[a] : 0.0;
+  u[2] = p->uwx ? p->uwz[a] : 0.0;
+}
+
+/* Particle a's predicted velocity relative to its nearest wall. */
+static inline void velocity_to_wall(const struct part_fluid *p, size_t a, double w[3]) {
+  double u[3];
+  wall_velocity(p, a, u);
+  w[0] = p->wx[a] - u[0];
+  w[1] = p->wy[a] - u[1];
+  w[2] = p->wz[a] - u[2];
 }
 
 void sph_sample_walls(const struct sph_params *prm, const struct geom_gamma *gg, const struct geom *walls,
@@ -48,7 +67,8 @@ void sph_sample_walls(const struct sph_params *prm, const struct geom_gamma *gg,
 static void guard_one(const struct sph_params *prm, struct part_fluid *p, size_t a) {
   const double push = prm->guard - p->phi[a];
   const double n[3] = {p->nx[a], p->ny[a], p->nz[a]};
-  const double u[3] = {p->uwx[a], p->uwy[a], p->uwz[a]};
+  double u[3];
+  wall_velocity(p, a, u);
   p->x[a] += push * n[0];
   p->y[a] += push * n[1];
   p->z[a] += push * n[2];
@@ -225,7 +245,8 @@ static inline void wall_terms(const struct sph_params *prm, const struct part_fl
    * barrier had removed the guard's clamps. Normal only: the tangential part
    * is the no-slip shear's (below). */
   /* the velocity relative to the wall and its normal part: shared with the shear below */
-  const double w[3] = {p->wx[a] - p->uwx[a], p->wy[a] - p->uwy[a], p->wz[a] - p->uwz[a]};
+  double w[3];
+  velocity_to_wall(p, a, w);
   const double n[3] = {p->nx[a], p->ny[a], p->nz[a]};
   const double u_n = vec3_dot(w, n);
   if (u_n < 0.0) {
@@ -260,7 +281,8 @@ static void finish_particle(const struct sph_params *prm, struct part_fluid *p, 
   const double rho = p->dens_eval[a];
   const double gg[3] = {p->ggx[a], p->ggy[a], p->ggz[a]};
   /* the liquid's velocity relative to the wall (the wall's own: 0 when static) */
-  const double w[3] = {p->wx[a] - p->uwx[a], p->wy[a] - p->uwy[a], p->wz[a] - p->uwz[a]};
+  double w[3];
+  velocity_to_wall(p, a, w);
   /* n·S: the share of the wall the laminar sum sees (struct sph_iact_sums) */
   p->wshear[a] = p->gamma[a] < 1.0 ? p->nx[a] * s->sx + p->ny[a] * s->sy + p->nz[a] * s->sz : 0.0;
   struct wall_terms t;

@@ -202,6 +202,7 @@ Test(avg_deposit, conserves_volume_and_count) {
 static void fill_liquid(struct part_fluid *f, double level, double eps) {
   part_fluid_init(f);
   const int n = (int)(R_DRUM / LDX) + 2, ny = (int)(DEPTH_Y / LDX + 0.5);
+  f->grain_fields = 1; /* it carries a voidage */
   part_fluid_reserve(f, (size_t)(2 * n + 1) * (size_t)(2 * n + 1) * (size_t)ny);
   for (int k = 0; k < ny; k++)
     for (int j = 0; j <= 2 * n; j++)
