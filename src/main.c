@@ -13,6 +13,7 @@
 #include "config.h"
 #include "io.h"
 #include "sim.h"
+#include "sim_budget.h"
 #include "version.h"
 
 #define MAX_SETS 256
@@ -292,8 +293,10 @@ static void print_check(const struct sim *s) {
          : c->output.vtk                 ? " (frames as .vtp)"
                                          : " (no particle frames: output.vtk and output.hdf5 off)");
   print_check_checkpoints(c, s);
-  printf("memory        %.1f MB (%d bytes per liquid particle, %d per grain, + grids)\n",
-         (double)sim_bytes(s) / 1e6, PART_FLUID_BYTES_HELD(s->fluid.grain_fields, s->fluid.wall_motion_fields), PART_SOLID_BYTES);
+  printf("memory        %.1f MB (%d bytes per liquid particle, %d per grain, + grids); up to %.1f MB more while\n"
+         "              walls.vtp is built, and the program's own (~10 MB)\n",
+         (double)sim_bytes(s) / 1e6, PART_FLUID_BYTES_HELD(s->fluid.grain_fields, s->fluid.wall_motion_fields),
+         PART_SOLID_BYTES, sim_budget_surface_bytes(c, s->domain_lo, s->domain_hi, NULL) / 1e6);
   printf("case hash     %016llx\n", (unsigned long long)c->hash);
 }
 

@@ -199,19 +199,38 @@ static void mesh_terms(const struct config_case *c, struct sim_budget *b) {
   }
 }
 
-/* walls.vtp at an explicit output.walls_dx (the default follows Δx or the
- * grains and stays small): geom_surface.c keeps two layers of φ and edge
- * caches (72 B per node of a layer) and emits a few triangles per cell of
- * the walls' surface, bounded here by the domain box's faces. */
-static void surface_terms(const struct config_case *c, const double lo[3], const double hi[3], struct sim_budget *b) {
-  const double dx = c->output.walls_dx;
-  if (!(dx > 0.0)) return;
+/* The spacing of walls.vtp (sim_run.c): output.walls_dx, else 2Δx with
+ * liquid, else the smallest grain's diameter but at most 200 cells along the
+ * domain's longest side (here the smallest diameter the case allows: the run
+ * takes its grains' smallest, which is not smaller). */
+static double surface_dx(const struct config_case *c, const double lo[3], const double hi[3]) {
+  if (c->output.walls_dx > 0.0) return c->output.walls_dx;
+  if (c->fluid.present) return 2.0 * c->fluid.dx;
+  double len = 0.0;
+  for (int a = 0; a < 3; a++) len = fmax(len, hi[a] - lo[a]);
+  return fmax(smallest_diameter(&c->grains), len / 200.0);
+}
+
+double sim_budget_surface_bytes(const struct config_case *c, const double lo[3], const double hi[3], double *nodes) {
+  const double dx = surface_dx(c, lo, hi);
   double n[3];
   for (int a = 0; a < 3; a++) n[a] = ceil(fmax(0.0, hi[a] - lo[a]) / dx) + 7.0; /* 2 dx of margin, the padding */
   const double layer = n[0] * n[1], faces = 2.0 * (n[0] * n[1] + n[1] * n[2] + n[0] * n[2]);
-  struct sim_budget_term *t = add_term(b, layer * n[2], 0.0, "wall surface grid nodes", "output.walls_dx",
-                                       "give a larger output.walls_dx (0: the default)");
-  t->bytes = 72.0 * layer + 4.0 * faces * (3 * 4 + 3 * 8);
+  if (nodes) *nodes = layer * n[2];
+  /* two layers of φ and the edge caches (72 B per node of a layer); per cell
+   * of the surface, taken as the domain box's faces, 8 triangles (12 B) and 4
+   * points (24 B), twice for the arrays' doubling growth (the water dam
+   * break's channel at 2Δx: 7.8 triangles and 3.9 points per face cell) */
+  return 72.0 * layer + 2.0 * faces * (8 * 12.0 + 4 * 24.0);
+}
+
+/* walls.vtp: built once, at the start of the run, beside everything else. */
+static void surface_terms(const struct config_case *c, const double lo[3], const double hi[3], struct sim_budget *b) {
+  double nodes;
+  const double bytes = sim_budget_surface_bytes(c, lo, hi, &nodes);
+  struct sim_budget_term *t = add_term(b, nodes, 0.0, "wall surface grid nodes", "output.walls_dx",
+                                       "give a larger output.walls_dx");
+  t->bytes = bytes;
 }
 
 void sim_budget_estimate(const struct config_case *c, const double lo[3], const double hi[3],

@@ -33,6 +33,10 @@ struct sim_budget {
 void sim_budget_estimate(const struct config_case *c, const double lo[3], const double hi[3],
                          struct sim_budget *b);
 
+/* The walls' surface for walls.vtp while it is built (its grid's nodes into
+ * *nodes if not NULL) [bytes]: part of the estimate, and freed once written. */
+double sim_budget_surface_bytes(const struct config_case *c, const double lo[3], const double hi[3], double *nodes);
+
 /* CORE_OK if the estimate fits the limit, else CORE_ERR_MEMORY with
  * "CASE: KEY: the case would need about ..." naming the largest part. */
 int sim_budget_check(const struct config_case *c, const double lo[3], const double hi[3], struct core_err *err);

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "config.h"
+#include "geom.h"
 #include "sim.h"
 #include "sim_budget.h"
 
@@ -31,6 +32,34 @@ static void expect_bound(const char *path) {
 Test(budget, bounds_the_setup_liquid) { expect_bound(SRC "/cases/hydrostatic.yaml"); }
 Test(budget, bounds_the_setup_grains) { expect_bound(SRC "/tests/cases/bed.yaml"); }
 Test(budget, bounds_the_setup_coupled) { expect_bound(SRC "/tests/cases/tiny.yaml"); }
+
+/* The walls' surface for walls.vtp, as sim_run builds it (at 2Δx with
+ * liquid): the estimate covers its arrays at twice their size (the doubling
+ * growth's most), for a box channel and a drum. */
+static void expect_surface_bound(const char *path, double dx) {
+  struct config_case c;
+  struct core_err err = {{0}};
+  cr_assert_eq(config_load(path, NULL, 0, &c, &err), CORE_OK, "%s", err.msg);
+  struct sim s;
+  cr_assert_eq(sim_setup(&s, &c, &err), CORE_OK, "%s", err.msg);
+  double lo[3], hi[3];
+  for (int a = 0; a < 3; a++) lo[a] = s.domain_lo[a] - 2 * dx, hi[a] = s.domain_hi[a] + 2 * dx;
+  struct geom_surface surf;
+  geom_surface_extract(s.walls_now, lo, hi, dx, &surf);
+  const double used = (double)surf.n_vert * 3 * sizeof(double) + (double)surf.n_tri * 3 * sizeof(int32_t);
+  const double est = sim_budget_surface_bytes(&c, s.domain_lo, s.domain_hi, NULL);
+  cr_expect(surf.n_tri > 0, "%s: no surface", path);
+  cr_expect(est >= 2.0 * used, "%s: estimate %.3g B below twice the %.3g B of the surface", path, est, used);
+  cr_expect(est <= 20.0 * used + 1e6, "%s: estimate %.3g B, surface %.3g B: too loose to be useful", path, est, used);
+  geom_surface_free(&surf);
+  sim_free(&s);
+  config_free(&c);
+}
+
+Test(budget, bounds_the_walls_surface) {
+  expect_surface_bound(SRC "/cases/dambreak-water.yaml", 2 * 0.0025);
+  expect_surface_bound(SRC "/tests/cases/drum_spinup.yaml", 2 * 0.002);
+}
 
 /* Each part names its own key; the largest decides the message. */
 Test(budget, names_the_largest_part) {
