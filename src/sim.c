@@ -421,7 +421,8 @@ static size_t mesh_bytes(const struct sim *s) {
 }
 
 size_t sim_bytes(const struct sim *s) {
-  return mesh_bytes(s) + s->fluid.cap * PART_FLUID_BYTES_HELD(s->fluid.grain_fields, s->fluid.wall_motion_fields) + nbr_grid_bytes(&s->grid) +
+  const size_t liquid_each = PART_FLUID_BYTES_HELD(s->fluid.grain_fields, s->fluid.wall_motion_fields);
+  return mesh_bytes(s) + s->fluid.cap * liquid_each + nbr_grid_bytes(&s->grid) +
          geom_gamma_bytes(&s->gamma) + s->solid.cap * PART_SOLID_BYTES + (s->has_grains ? dem_bytes(&s->dem) : 0) +
          (s->coupled ? couple_bytes(&s->couple) + geom_gamma_bytes(&s->gamma_v) + 2 * s->fluid.cap * 8 : 0);
 }

@@ -61,7 +61,8 @@ static void liquid_terms(const struct config_case *c, const double lo[3], const 
     n += lattice_points(rlo[0], rhi[0], fl->dx) * lattice_points(rlo[1], rhi[1], fl->dx) *
          lattice_points(rlo[2], rhi[2], fl->dx);
   }
-  const double each = PART_FLUID_BYTES_HELD(c->grains.present, geom_motion_any(&c->walls)) + 16.0 + (c->grains.present ? 2 * 8 + 11 * 8 : 0.0);
+  const double each = PART_FLUID_BYTES_HELD(c->grains.present, geom_motion_any(&c->walls)) + 16.0 +
+                      (c->grains.present ? 2 * 8 + 11 * 8 : 0.0);
   add_term(b, n, each, "liquid particles", "fluid.dx", "give a larger fluid.dx");
 }
 

@@ -7,9 +7,9 @@
  * rebuilds the same list from them). Everything else — walls, γ grids,
  * kernels, materials — is made again from the case by sim_setup, and the
  * walls' poses are closed-form in time. A settle checkpoint (written in a
- * settling stage, before t = 0) also holds the stage's own loop state. Restoring into a state set up from
- * the same case and then stepping gives the run that never stopped, bit for
- * bit. */
+ * settling stage, before t = 0) also holds the stage's own loop state.
+ * Restoring into a state set up from the same case and then stepping gives
+ * the run that never stopped, bit for bit. */
 #include <stdlib.h>
 #include <string.h>
 

@@ -1,7 +1,8 @@
 /* sim_crash: what a failed run leaves besides its last frame — the
  * neighbourhood of the failure, crash_STEP_fluid.vtp and crash_STEP_solid.vtp
- * (with output.hdf5 also as .h5 with an .xmf), so that the particle that broke can be looked at in ParaView without
- * loading the whole state. One file per particle set, as the normal frames:
+ * (with output.hdf5 also as .h5 with an .xmf), so that the particle that
+ * broke can be looked at in ParaView without loading the whole state. One
+ * file per particle set, as the normal frames:
  * the two sets have different fields, and one PolyData piece holds one list
  * of point fields. Runs once, after the step loop: it may allocate. */
 #define _POSIX_C_SOURCE 200809L

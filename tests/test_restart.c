@@ -93,6 +93,26 @@ static int steps_rise(const char *path, int *n_rows) {
   return ok;
 }
 
+/* The state blocks of two checkpoints hold the same bytes (the outputs' blocks aside). */
+static void assert_same_state(const char *pa, const char *pb) {
+  struct io_ckpt_reader ra, rb;
+  struct core_err err;
+  cr_assert_eq(io_ckpt_open(&ra, pa, &err), 0, "%s", err.msg);
+  cr_assert_eq(io_ckpt_open(&rb, pb, &err), 0, "%s", err.msg);
+  cr_assert_eq(ra.n_entry, rb.n_entry);
+  int compared = 0;
+  for (int i = 0; i < ra.n_entry; i++) {
+    if (is_output_block(ra.entry[i].name)) continue;
+    cr_assert_str_eq(ra.entry[i].name, rb.entry[i].name);
+    cr_assert_eq(ra.entry[i].len, rb.entry[i].len, "block %s", ra.entry[i].name);
+    cr_assert_eq(ra.entry[i].sum, rb.entry[i].sum, "block %s differs after the restart", ra.entry[i].name);
+    compared++;
+  }
+  cr_assert_geq(compared, 10);
+  io_ckpt_close(&ra);
+  io_ckpt_close(&rb);
+}
+
 /* 2N steps equal N steps, a restart and N more, on another thread count. */
 Test(restart, continues_bit_for_bit_on_another_thread_count, .timeout = 600) {
   char dir[64], a[128], b[128], out[8192];
@@ -109,26 +129,15 @@ Test(restart, continues_bit_for_bit_on_another_thread_count, .timeout = 600) {
   char pa[256], pb[256];
   snprintf(pa, sizeof pa, "%s/checkpoint_000000040.ckpt", a);
   snprintf(pb, sizeof pb, "%s/checkpoint_000000040.ckpt", b);
-  struct io_ckpt_reader ra, rb;
+  struct io_ckpt_reader ra;
   struct core_err err;
   cr_assert_eq(io_ckpt_open(&ra, pa, &err), 0, "%s", err.msg);
-  cr_assert_eq(io_ckpt_open(&rb, pb, &err), 0, "%s", err.msg);
   /* every kind of state is there to compare */
   static const char *const state[] = {"sim", "fluid.f64", "fluid.id", "solid.f64", "solid.slot_with", "solid.springs",
                                       "dem", "dem.ref", "couple.ext", "avg.0"};
   for (size_t i = 0; i < sizeof state / sizeof state[0]; i++) cr_assert(has_block(&ra, state[i]), "%s", state[i]);
-  cr_assert_eq(ra.n_entry, rb.n_entry);
-  int compared = 0;
-  for (int i = 0; i < ra.n_entry; i++) {
-    if (is_output_block(ra.entry[i].name)) continue;
-    cr_assert_str_eq(ra.entry[i].name, rb.entry[i].name);
-    cr_assert_eq(ra.entry[i].len, rb.entry[i].len, "block %s", ra.entry[i].name);
-    cr_assert_eq(ra.entry[i].sum, rb.entry[i].sum, "block %s differs after the restart", ra.entry[i].name);
-    compared++;
-  }
-  cr_assert_geq(compared, 10);
   io_ckpt_close(&ra);
-  io_ckpt_close(&rb);
+  assert_same_state(pa, pb);
 
   /* the resumed run's table holds every row of the straight one, once */
   snprintf(pa, sizeof pa, "%s/diagnostics.csv", a);
@@ -311,26 +320,6 @@ Test(restart, sigterm_stops_with_143_and_a_valid_checkpoint, .timeout = 600) {
   snprintf(path, sizeof path, "%s/diagnostics.csv", sub);
   cr_assert(steps_rise(path, &rows));
   remove_tree(dir);
-}
-
-/* The state blocks of two checkpoints hold the same bytes (the outputs' blocks aside). */
-static void assert_same_state(const char *pa, const char *pb) {
-  struct io_ckpt_reader ra, rb;
-  struct core_err err;
-  cr_assert_eq(io_ckpt_open(&ra, pa, &err), 0, "%s", err.msg);
-  cr_assert_eq(io_ckpt_open(&rb, pb, &err), 0, "%s", err.msg);
-  cr_assert_eq(ra.n_entry, rb.n_entry);
-  int compared = 0;
-  for (int i = 0; i < ra.n_entry; i++) {
-    if (is_output_block(ra.entry[i].name)) continue;
-    cr_assert_str_eq(ra.entry[i].name, rb.entry[i].name);
-    cr_assert_eq(ra.entry[i].len, rb.entry[i].len, "block %s", ra.entry[i].name);
-    cr_assert_eq(ra.entry[i].sum, rb.entry[i].sum, "block %s differs after the restart", ra.entry[i].name);
-    compared++;
-  }
-  cr_assert_geq(compared, 10);
-  io_ckpt_close(&ra);
-  io_ckpt_close(&rb);
 }
 
 /* A signal at a random moment of a settling stage writes a settle
