@@ -33,12 +33,18 @@ static void remove_tree(const char *dir) {
   cr_assert_eq(system(cmd), 0);
 }
 
-/* Runs the case into dir with `threads` threads and extra options. */
-static int run_case(const char *dir, int threads, const char *extra, char *out, size_t len) {
+/* Runs case_path into dir with `threads` threads and extra options. */
+static int run_case_of(const char *case_path, const char *dir, int threads, const char *extra, char *out,
+                       size_t len) {
   char cmd[4096];
-  snprintf(cmd, sizeof cmd, "OMP_NUM_THREADS=%d OMP_WAIT_POLICY=PASSIVE " DEMSPH_BINARY " run " CASE " -o %s %s",
-           threads, dir, extra);
+  snprintf(cmd, sizeof cmd, "OMP_NUM_THREADS=%d OMP_WAIT_POLICY=PASSIVE " DEMSPH_BINARY " run %s -o %s %s", threads,
+           case_path, dir, extra);
   return run_cmd(cmd, out, len);
+}
+
+/* The restart case (CASE). */
+static int run_case(const char *dir, int threads, const char *extra, char *out, size_t len) {
+  return run_case_of(CASE, dir, threads, extra, out, len);
 }
 
 /* Blocks that hold the run's outputs (frames, tables), not its state: a run
@@ -93,8 +99,9 @@ static int steps_rise(const char *path, int *n_rows) {
   return ok;
 }
 
-/* The state blocks of two checkpoints hold the same bytes (the outputs' blocks aside). */
-static void assert_same_state(const char *pa, const char *pb) {
+/* The state blocks of two checkpoints (at least min_blocks of them) hold
+ * the same bytes (the outputs' blocks aside). */
+static void assert_same_state(const char *pa, const char *pb, int min_blocks) {
   struct io_ckpt_reader ra, rb;
   struct core_err err;
   cr_assert_eq(io_ckpt_open(&ra, pa, &err), 0, "%s", err.msg);
@@ -108,7 +115,7 @@ static void assert_same_state(const char *pa, const char *pb) {
     cr_assert_eq(ra.entry[i].sum, rb.entry[i].sum, "block %s differs after the restart", ra.entry[i].name);
     compared++;
   }
-  cr_assert_geq(compared, 10);
+  cr_assert_geq(compared, min_blocks);
   io_ckpt_close(&ra);
   io_ckpt_close(&rb);
 }
@@ -137,7 +144,7 @@ Test(restart, continues_bit_for_bit_on_another_thread_count, .timeout = 600) {
                                       "dem", "dem.ref", "couple.ext", "avg.0"};
   for (size_t i = 0; i < sizeof state / sizeof state[0]; i++) cr_assert(has_block(&ra, state[i]), "%s", state[i]);
   io_ckpt_close(&ra);
-  assert_same_state(pa, pb);
+  assert_same_state(pa, pb, 10);
 
   /* the resumed run's table holds every row of the straight one, once */
   snprintf(pa, sizeof pa, "%s/diagnostics.csv", a);
@@ -226,12 +233,12 @@ Test(restart, hdf5_frames_continue_after_a_resume, .timeout = 600) {
   remove_tree(dir);
 }
 
-/* Starts the run in the background (its output into dir/stderr.txt). */
-static pid_t start_run(const char *dir, const char *extra) {
+/* Starts case_path in the background on 1 thread (its output into dir/stderr.txt). */
+static pid_t start_run_of(const char *case_path, const char *dir, const char *extra) {
   char cmd[2048];
   snprintf(cmd, sizeof cmd,
-           "mkdir -p %s && OMP_NUM_THREADS=1 exec " DEMSPH_BINARY " run " CASE " -o %s %s > %s/stderr.txt 2>&1", dir,
-           dir, extra, dir);
+           "mkdir -p %s && OMP_NUM_THREADS=1 exec " DEMSPH_BINARY " run %s -o %s %s > %s/stderr.txt 2>&1", dir,
+           case_path, dir, extra, dir);
   pid_t pid = fork();
   cr_assert_geq(pid, 0);
   if (pid == 0) {
@@ -240,6 +247,9 @@ static pid_t start_run(const char *dir, const char *extra) {
   }
   return pid;
 }
+
+/* The restart case (CASE) in the background. */
+static pid_t start_run(const char *dir, const char *extra) { return start_run_of(CASE, dir, extra); }
 
 /* Waits until the file dir/name holds a line containing `text`. */
 static void wait_for_line(const char *dir, const char *name, pid_t pid, const char *text) {
@@ -327,8 +337,9 @@ Test(restart, sigterm_stops_with_143_and_a_valid_checkpoint, .timeout = 600) {
  * stage where it stood, then with the run, and 5 steps after the release the
  * state is the straight run's bit for bit (the stopped run on 1 thread, the
  * other two on 2). `stage` names the stage's progress line, `file` its
- * checkpoint's name. */
-static void stop_in_settling(const char *opts, const char *stage, int sig, const char *file, unsigned seed) {
+ * checkpoint's name, `min_blocks` how many state blocks the case has at least. */
+static void stop_in_settling(const char *case_path, const char *opts, const char *stage, int sig, const char *file,
+                             int min_blocks, unsigned seed) {
   char dir[64], a[128], b[128], out[8192], extra[1024];
   tmpdir(dir, sizeof dir);
   snprintf(a, sizeof a, "%s/straight", dir);
@@ -337,14 +348,14 @@ static void stop_in_settling(const char *opts, const char *stage, int sig, const
    * (not by checkpoint.every_steps, 10 in this case), and drops them once it
    * has the settled state's */
   snprintf(extra, sizeof extra, "%s --set time.max_steps=5 --set checkpoint.every_seconds=0.3", opts);
-  cr_assert_eq(run_case(a, 2, extra, out, sizeof out), 0, "%s", out);
+  cr_assert_eq(run_case_of(case_path, a, 2, extra, out, sizeof out), 0, "%s", out);
   cr_assert(strstr(out, "demsph: settle checkpoint") != NULL, "%s", out);
   cr_assert_eq(count_matching(a, "settle_"), 0);
   snprintf(extra, sizeof extra,
            "%s --set time.max_steps=5 --set checkpoint.every_steps=0 --set checkpoint.every_seconds=0 "
            "--set output.log_interval=0.05",
            opts);
-  pid_t pid = start_run(b, extra);
+  pid_t pid = start_run_of(case_path, b, extra);
   wait_for_line(b, "stderr.txt", pid, stage);
   random_pause(&seed);
   cr_assert_eq(kill(pid, sig), 0);
@@ -360,28 +371,35 @@ static void stop_in_settling(const char *opts, const char *stage, int sig, const
   cr_assert_eq(count_matching(b, ".tmp."), 0, "a partial file was left behind");
 
   snprintf(extra, sizeof extra, "%s --set time.max_steps=5 --resume %s", opts, b);
-  cr_assert_eq(run_case(b, 2, extra, out, sizeof out), 0, "%s", out);
+  cr_assert_eq(run_case_of(case_path, b, 2, extra, out, sizeof out), 0, "%s", out);
   cr_assert(strstr(out, "continuing the settling from") != NULL, "%s", out);
   /* the settled state's checkpoint replaces the settle checkpoints */
   cr_assert_eq(count_matching(b, "settle_"), 0);
   char pa[256], pb[256];
   snprintf(pa, sizeof pa, "%s/checkpoint_000000005.ckpt", a);
   snprintf(pb, sizeof pb, "%s/checkpoint_000000005.ckpt", b);
-  assert_same_state(pa, pb);
+  assert_same_state(pa, pb, min_blocks);
   remove_tree(dir);
 }
 
 /* Ctrl-C while the grains settle behind the drum's wall (settle_speed so low
  * that the stage runs its whole time.settle, ~3 s of wall time). */
 Test(restart, sigint_while_the_grains_settle_resumes_bit_for_bit, .timeout = 300) {
-  stop_in_settling("--set time.settle=6 --set time.settle_speed=1e-9", "time.settle: the settling stage", SIGINT,
-                   "settle_grains_", (unsigned)time(NULL) ^ 0x5bd1e995u);
+  stop_in_settling(CASE, "--set time.settle=6 --set time.settle_speed=1e-9", "time.settle: the settling stage", SIGINT,
+                   "settle_grains_", 10, (unsigned)time(NULL) ^ 0x5bd1e995u);
 }
 
 /* SIGTERM while the liquid settles around the settled grains. */
 Test(restart, sigterm_while_the_liquid_settles_resumes_bit_for_bit, .timeout = 300) {
-  stop_in_settling("--set time.settle_liquid=3", "time.settle_liquid: the liquid's settling", SIGTERM,
-                   "settle_liquid_", (unsigned)time(NULL) ^ 0x2545f491u);
+  stop_in_settling(CASE, "--set time.settle_liquid=3", "time.settle_liquid: the liquid's settling", SIGTERM,
+                   "settle_liquid_", 10, (unsigned)time(NULL) ^ 0x2545f491u);
+}
+
+/* A liquid alone (the hydrostatic tank at Δx = 6 mm, its 0.3 s settling
+ * stage lengthened to 0.5 s, ~6 s of wall time): SIGTERM while it settles. */
+Test(restart, sigterm_while_a_liquid_alone_settles_resumes_bit_for_bit, .timeout = 300) {
+  stop_in_settling(SRC "/cases/hydrostatic.yaml", "--set fluid.dx=0.006 --set time.settle=0.5",
+                   "time.settle: the settling stage", SIGTERM, "settle_liquid_", 4, (unsigned)time(NULL) ^ 0x68e31da4u);
 }
 
 /* A complete VTK file ends with its closing tag. */
