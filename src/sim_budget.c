@@ -200,20 +200,21 @@ static void mesh_terms(const struct config_case *c, struct sim_budget *b) {
   }
 }
 
-/* The spacing of walls.vtp (sim_run.c): output.walls_dx, else 2Δx with
- * liquid, else the smallest grain's diameter but at most 200 cells along the
- * domain's longest side (here the smallest diameter the case allows: the run
- * takes its grains' smallest, which is not smaller). */
-static double surface_dx(const struct config_case *c, const double lo[3], const double hi[3]) {
+double sim_walls_surface_dx(const struct config_case *c, double d_min, const double lo[3], const double hi[3]) {
+  /* 2Δx by default: flat walls come out exact at any spacing, and a finer
+   * surface of a large container would dominate the run's peak memory;
+   * grains alone: at most 200 cells along the domain's longest side (a
+   * plane floor under a tall box needs no more) */
   if (c->output.walls_dx > 0.0) return c->output.walls_dx;
   if (c->fluid.present) return 2.0 * c->fluid.dx;
   double len = 0.0;
   for (int a = 0; a < 3; a++) len = fmax(len, hi[a] - lo[a]);
-  return fmax(smallest_diameter(&c->grains), len / 200.0);
+  return fmax(d_min, len / 200.0);
 }
 
 double sim_budget_surface_bytes(const struct config_case *c, const double lo[3], const double hi[3], double *nodes) {
-  const double dx = surface_dx(c, lo, hi);
+  /* the smallest diameter the case allows: the run's grains are not smaller */
+  const double dx = sim_walls_surface_dx(c, smallest_diameter(&c->grains), lo, hi);
   double n[3];
   for (int a = 0; a < 3; a++) n[a] = ceil(fmax(0.0, hi[a] - lo[a]) / dx) + 7.0; /* 2 dx of margin, the padding */
   const double layer = n[0] * n[1], faces = 2.0 * (n[0] * n[1] + n[1] * n[2] + n[0] * n[2]);

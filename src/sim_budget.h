@@ -33,6 +33,11 @@ struct sim_budget {
 void sim_budget_estimate(const struct config_case *c, const double lo[3], const double hi[3],
                          struct sim_budget *b);
 
+/* The spacing walls.vtp is built at: output.walls_dx, else 2Δx with liquid,
+ * else the smallest grain diameter d_min, but at most 200 cells along the
+ * domain's longest side [m] (sim_run.c, and the estimate below). */
+double sim_walls_surface_dx(const struct config_case *c, double d_min, const double lo[3], const double hi[3]);
+
 /* The walls' surface for walls.vtp while it is built (its grid's nodes into
  * *nodes if not NULL) [bytes]: part of the estimate, and freed once written. */
 double sim_budget_surface_bytes(const struct config_case *c, const double lo[3], const double hi[3], double *nodes);

@@ -14,6 +14,7 @@
 #include "io_h5.h"
 #include "sim.h"
 #include "sim_avg.h"
+#include "sim_budget.h"
 #include "version.h"
 
 /* Everything the run loop writes, kept together. */
@@ -60,21 +61,10 @@ static void path_join(char *out, size_t len, const char *dir, const char *name) 
   snprintf(out, len, "%s/%s", dir, name);
 }
 
-/* Grains only: the smallest diameter, but at most 200 cells along the
- * domain's longest side (a plane floor under a tall box needs no more). */
-static double walls_dx_for_grains(const struct sim *s) {
-  double dmin = INFINITY, len = 0.0;
-  for (size_t i = 0; i < s->solid.n_local; i++) dmin = fmin(dmin, s->solid.diam[i]);
-  for (int d = 0; d < 3; d++) len = fmax(len, s->domain_hi[d] - s->domain_lo[d]);
-  return fmax(dmin, len / 200.0);
-}
-
 static int write_walls(const struct sim *s, struct run_out *o, struct core_err *err) {
-  const struct config_case *cfg = s->cfg;
-  /* 2Δx by default: flat walls come out exact at any spacing, and a finer
-   * surface of a large container would dominate the run's peak memory */
-  double dx = cfg->output.walls_dx;
-  if (!(dx > 0)) dx = s->has_fluid ? 2.0 * cfg->fluid.dx : walls_dx_for_grains(s);
+  double dmin = INFINITY; /* the grains' smallest diameter (grains alone) */
+  for (size_t i = 0; i < s->solid.n_local; i++) dmin = fmin(dmin, s->solid.diam[i]);
+  const double dx = sim_walls_surface_dx(s->cfg, dmin, s->domain_lo, s->domain_hi);
   double lo[3], hi[3];
   for (int d = 0; d < 3; d++) {
     lo[d] = s->domain_lo[d] - 2 * dx;
