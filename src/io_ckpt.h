@@ -21,7 +21,7 @@
 #include "core.h"
 #include "io.h"
 
-#define IO_CKPT_FORMAT 1
+#define IO_CKPT_FORMAT 2 /* 2 (0.12): the wall sample in single precision, block fluid.f32 */
 #define IO_CKPT_NAME_LEN 24
 
 struct io_ckpt_info {

@@ -265,7 +265,7 @@ static void print_meshes(const struct geom *g) {
  * arrays: what sim_ckpt.c writes). */
 static void print_check_checkpoints(const struct config_case *c, const struct sim *s) {
   const struct config_checkpoint *k = &c->checkpoint;
-  const double mb = ((double)s->fluid.n_local * (PART_FLUID_N_F64 * 8 + 12) +
+  const double mb = ((double)s->fluid.n_local * (PART_FLUID_N_F64 * 8 + PART_FLUID_N_F32 * 4 + 12) +
                      (double)s->solid.n_local * (PART_SOLID_N_F64 * 8 + 16 + PART_SOLID_SLOTS * 56 + 24)) / 1e6;
   printf("checkpoints   about %.1f MB each:", mb);
   if (k->every_steps > 0) printf(" every %lld steps,", (long long)k->every_steps);

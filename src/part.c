@@ -6,16 +6,20 @@
 
 void part_fluid_init(struct part_fluid *p) { memset(p, 0, sizeof *p); }
 
-/* Every double array of the store, in one fixed order: reserve, free,
- * permute and the checkpoint all go through this list so that a new field
- * cannot be forgotten. */
+/* Every double array of the store, in one fixed order, and every float
+ * array: reserve, free, permute and the checkpoint all go through these
+ * lists so that a new field cannot be forgotten. */
 static void f64_slots(struct part_fluid *p, double **slot[PART_FLUID_N_F64]) {
   double **list[PART_FLUID_N_F64] = {
-      &p->x,    &p->y,    &p->z,         &p->vx,        &p->vy,   &p->vz,        &p->wx,
-      &p->wy,   &p->wz,   &p->ax,        &p->ay,        &p->az,   &p->mass,      &p->dens,
-      &p->dens_eval,      &p->dens_rate, &p->pres,      &p->wsx,  &p->wsy, &p->wsz, &p->gamma,
-      &p->ggx,  &p->ggy,  &p->ggz,       &p->phi,       &p->nx,   &p->ny,        &p->nz,
-      &p->eps,  &p->cax,  &p->cay,       &p->caz,       &p->uwx,  &p->uwy,       &p->uwz,       &p->wshear};
+      &p->x,    &p->y,    &p->z,    &p->vx,   &p->vy,        &p->vz,        &p->wx,   &p->wy,
+      &p->wz,   &p->ax,   &p->ay,   &p->az,   &p->mass,      &p->dens,      &p->dens_eval, &p->dens_rate,
+      &p->pres, &p->eps,  &p->cax,  &p->cay,  &p->caz,       &p->uwx,       &p->uwy,  &p->uwz};
+  memcpy(slot, list, sizeof list);
+}
+
+static void f32_slots(struct part_fluid *p, float **slot[PART_FLUID_N_F32]) {
+  float **list[PART_FLUID_N_F32] = {&p->wsx, &p->wsy, &p->wsz, &p->gamma, &p->ggx, &p->ggy,
+                                    &p->ggz, &p->phi, &p->nx,  &p->ny,    &p->nz,  &p->wshear};
   memcpy(slot, list, sizeof list);
 }
 
@@ -35,20 +39,30 @@ void part_fluid_f64_arrays(struct part_fluid *p, double **a) {
   for (int k = 0; k < PART_FLUID_N_F64; k++) a[k] = f64_held(p, slot[k]) ? *slot[k] : NULL;
 }
 
+void part_fluid_f32_arrays(struct part_fluid *p, float **a) {
+  float **slot[PART_FLUID_N_F32];
+  f32_slots(p, slot);
+  for (int k = 0; k < PART_FLUID_N_F32; k++) a[k] = *slot[k];
+}
+
+/* *q grown from `had` to `cap` elements of `size` bytes, the new ones zero. */
+static void *grow_zeroed(void *q, size_t had, size_t cap, size_t size) {
+  char *r = core_realloc(q, cap * size);
+  memset(r + had * size, 0, (cap - had) * size);
+  return r;
+}
+
 void part_fluid_reserve(struct part_fluid *p, size_t cap) {
   if (cap <= p->cap) return;
   double **slot[PART_FLUID_N_F64];
   f64_slots(p, slot);
-  for (int k = 0; k < PART_FLUID_N_F64; k++) {
-    if (!f64_held(p, slot[k])) continue;
-    double *q = core_realloc(*slot[k], cap * sizeof(double));
-    memset(q + p->cap, 0, (cap - p->cap) * sizeof(double));
-    *slot[k] = q;
-  }
-  p->n_nbr = core_realloc(p->n_nbr, cap * sizeof(int32_t));
-  memset(p->n_nbr + p->cap, 0, (cap - p->cap) * sizeof(int32_t));
-  p->id = core_realloc(p->id, cap * sizeof(int64_t));
-  memset(p->id + p->cap, 0, (cap - p->cap) * sizeof(int64_t));
+  for (int k = 0; k < PART_FLUID_N_F64; k++)
+    if (f64_held(p, slot[k])) *slot[k] = grow_zeroed(*slot[k], p->cap, cap, sizeof(double));
+  float **slot32[PART_FLUID_N_F32];
+  f32_slots(p, slot32);
+  for (int k = 0; k < PART_FLUID_N_F32; k++) *slot32[k] = grow_zeroed(*slot32[k], p->cap, cap, sizeof(float));
+  p->n_nbr = grow_zeroed(p->n_nbr, p->cap, cap, sizeof(int32_t));
+  p->id = grow_zeroed(p->id, p->cap, cap, sizeof(int64_t));
   p->cap = cap;
 }
 
@@ -58,6 +72,9 @@ void part_fluid_fit(struct part_fluid *p) {
   f64_slots(p, slot);
   for (int k = 0; k < PART_FLUID_N_F64; k++)
     if (f64_held(p, slot[k])) *slot[k] = core_realloc(*slot[k], p->n * sizeof(double));
+  float **slot32[PART_FLUID_N_F32];
+  f32_slots(p, slot32);
+  for (int k = 0; k < PART_FLUID_N_F32; k++) *slot32[k] = core_realloc(*slot32[k], p->n * sizeof(float));
   p->n_nbr = core_realloc(p->n_nbr, p->n * sizeof(int32_t));
   p->id = core_realloc(p->id, p->n * sizeof(int64_t));
   p->cap = p->n;
@@ -67,6 +84,9 @@ void part_fluid_free(struct part_fluid *p) {
   double *a[PART_FLUID_N_F64];
   part_fluid_f64_arrays(p, a);
   for (int k = 0; k < PART_FLUID_N_F64; k++) free(a[k]);
+  float *b[PART_FLUID_N_F32];
+  part_fluid_f32_arrays(p, b);
+  for (int k = 0; k < PART_FLUID_N_F32; k++) free(b[k]);
   free(p->n_nbr);
   free(p->id);
   part_fluid_init(p);
@@ -83,7 +103,16 @@ void part_fluid_permute(struct part_fluid *p, const uint32_t *perm, double *scra
     for (size_t i = 0; i < n; i++) scratch[i] = src[perm[i]];
     memcpy(src, scratch, n * sizeof(double));
   }
-  /* ids and neighbour counts through the same scratch, 8 bytes at a time */
+  /* the floats, ids and neighbour counts through the same scratch */
+  float *b[PART_FLUID_N_F32];
+  part_fluid_f32_arrays(p, b);
+  float *f32 = (float *)(void *)scratch;
+  for (int k = 0; k < PART_FLUID_N_F32; k++) {
+    float *src = b[k];
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) f32[i] = src[perm[i]];
+    memcpy(src, f32, n * sizeof(float));
+  }
   int64_t *ids = (int64_t *)(void *)scratch;
 #pragma omp parallel for schedule(static)
   for (size_t i = 0; i < n; i++) ids[i] = p->id[perm[i]];

@@ -27,14 +27,18 @@ struct part_fluid {
   double *dens_eval;       /* mixture density at which forces are evaluated [kg/m^3] */
   double *dens_rate;       /* dn/dt [kg/m^3/s] */
   double *pres;            /* pressure [Pa] */
-  double *wsx, *wsy, *wsz; /* hydrostatic wall support Mᵀg: ∫_wall p W n dS = p ∇γ + ρ Mᵀg [1/s^2] */
-  double *gamma;           /* wall kernel fraction γ [-] */
-  double *ggx, *ggy, *ggz; /* ∇γ [1/m] */
-  double *phi;             /* distance to the nearest wall [m] */
-  double *nx, *ny, *nz;    /* wall normal ∇φ at the particle (into the domain) */
+  /* The wall sample (sph_sample_walls) and the shear weight in single
+   * precision: recomputed from the positions every step, they need no more
+   * than float's 7 digits (φ to 3e-8 m in a 0.5 m domain), and they are 12
+   * of the store's arrays (48 bytes per particle saved). */
+  float *wsx, *wsy, *wsz; /* hydrostatic wall support Mᵀg: ∫_wall p W n dS = p ∇γ + ρ Mᵀg [1/s^2] */
+  float *gamma;           /* wall kernel fraction γ [-] */
+  float *ggx, *ggy, *ggz; /* ∇γ [1/m] */
+  float *phi;             /* distance to the nearest wall [m] */
+  float *nx, *ny, *nz;    /* wall normal ∇φ at the particle (into the domain) */
   double *uwx, *uwy, *uwz; /* velocity of the nearest wall at its nearest point [m/s];
                             * NULL unless wall_motion_fields: static walls have none */
-  double *wshear;          /* n·S of the last force sweep: the wall shear's weight (sph_iact.h) [1/m] */
+  float *wshear;           /* n·S of the last force sweep: the wall shear's weight (sph_iact.h) [1/m] */
   double *eps;             /* voidage ε = 1 − solid fraction of the grains around;
                             * NULL unless grain_fields (ε = 1 without grains) */
   double *cax, *cay, *caz; /* acceleration by the grains (pressure + drag pair reactions) [m/s^2];
@@ -47,10 +51,11 @@ struct part_fluid {
  * permuting every array in one place); PART_FLUID_N_GRAIN_F64 of the doubles
  * (the voidage, the grains' acceleration) only with grain_fields,
  * PART_FLUID_N_MOTION_F64 (the wall's velocity) only with wall_motion_fields. */
-#define PART_FLUID_N_F64 36
+#define PART_FLUID_N_F64 24
+#define PART_FLUID_N_F32 12
 #define PART_FLUID_N_GRAIN_F64 4
 #define PART_FLUID_N_MOTION_F64 3
-#define PART_FLUID_BYTES (PART_FLUID_N_F64 * 8 + 4 + 8)
+#define PART_FLUID_BYTES (PART_FLUID_N_F64 * 8 + PART_FLUID_N_F32 * 4 + 4 + 8)
 /* Bytes per particle of a store with or without the grains' and the moving walls' fields. */
 #define PART_FLUID_BYTES_HELD(grain_fields, motion_fields)                                                           \
   (PART_FLUID_BYTES - ((grain_fields) ? 0 : PART_FLUID_N_GRAIN_F64 * 8) -                                          \
@@ -65,6 +70,8 @@ void part_fluid_fit(struct part_fluid *p);
 /* Pointers to every double array in a fixed order (PART_FLUID_N_F64 of them;
  * NULL for those the store does not hold: PART_FLUID_BYTES_HELD). */
 void part_fluid_f64_arrays(struct part_fluid *p, double **arrays);
+/* Pointers to every float array (the wall sample) in a fixed order, PART_FLUID_N_F32 of them. */
+void part_fluid_f32_arrays(struct part_fluid *p, float **arrays);
 
 /* Reorders particles [0, n) so that new index i holds old index perm[i];
  * scratch must hold n doubles (reused for every field: no allocation). */

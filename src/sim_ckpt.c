@@ -60,6 +60,11 @@ static void put_fluid(const struct sim *s, struct io_ckpt_writer *w) {
     for (size_t i = 0; i < n; i += 512) io_ckpt_put(w, zeros, (n - i < 512 ? n - i : 512) * sizeof(double));
   }
   io_ckpt_end(w);
+  float *b[PART_FLUID_N_F32];
+  part_fluid_f32_arrays(p, b);
+  io_ckpt_begin(w, "fluid.f32", (uint64_t)PART_FLUID_N_F32 * n * sizeof(float));
+  for (int k = 0; k < PART_FLUID_N_F32; k++) io_ckpt_put(w, b[k], n * sizeof(float));
+  io_ckpt_end(w);
   io_ckpt_block(w, "fluid.n_nbr", p->n_nbr, n * sizeof(int32_t));
   io_ckpt_block(w, "fluid.id", p->id, n * sizeof(int64_t));
 }
@@ -158,6 +163,11 @@ static int get_fluid(struct sim *s, struct io_ckpt_reader *r, struct core_err *e
   int rc = io_ckpt_read(r, "fluid.f64", buf, PART_FLUID_N_F64 * n * sizeof(double), err);
   for (int k = 0; k < PART_FLUID_N_F64 && !rc; k++)
     if (a[k]) memcpy(a[k], buf + (size_t)k * n, n * sizeof(double));
+  float *b[PART_FLUID_N_F32];
+  part_fluid_f32_arrays(p, b);
+  float *buf32 = (float *)(void *)buf; /* the doubles are copied out: reuse their buffer */
+  if (!rc) rc = io_ckpt_read(r, "fluid.f32", buf32, PART_FLUID_N_F32 * n * sizeof(float), err);
+  for (int k = 0; k < PART_FLUID_N_F32 && !rc; k++) memcpy(b[k], buf32 + (size_t)k * n, n * sizeof(float));
   free(buf);
   if (!rc) rc = io_ckpt_read(r, "fluid.n_nbr", p->n_nbr, n * sizeof(int32_t), err);
   if (!rc) rc = io_ckpt_read(r, "fluid.id", p->id, n * sizeof(int64_t), err);

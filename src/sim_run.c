@@ -109,8 +109,8 @@ int sim_frame_fluid_fields(const struct sim *s, struct io_field *fl) {
       {"pressure", IO_F64, 1, {p->pres, NULL, NULL}, 0},
       {"density", IO_F64, 1, {p->dens, NULL, NULL}, 0},
       {"mass", IO_F64, 1, {p->mass, NULL, NULL}, 0},
-      {"gamma", IO_F64, 1, {p->gamma, NULL, NULL}, 0},
-      {"wall_distance", IO_F64, 1, {p->phi, NULL, NULL}, 0},
+      {"gamma", IO_F32, 1, {p->gamma, NULL, NULL}, 0},
+      {"wall_distance", IO_F32, 1, {p->phi, NULL, NULL}, 0},
       {"neighbours", IO_I32, 1, {p->n_nbr, NULL, NULL}, 0},
       /* with grains (last: left out without them); density above is the mixture's n = ε ρ */
       {"voidage", IO_F64, 1, {p->eps, NULL, NULL}, 0},

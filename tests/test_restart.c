@@ -140,11 +140,11 @@ Test(restart, continues_bit_for_bit_on_another_thread_count, .timeout = 600) {
   struct core_err err;
   cr_assert_eq(io_ckpt_open(&ra, pa, &err), 0, "%s", err.msg);
   /* every kind of state is there to compare */
-  static const char *const state[] = {"sim", "fluid.f64", "fluid.id", "solid.f64", "solid.slot_with", "solid.springs",
+  static const char *const state[] = {"sim", "fluid.f64", "fluid.f32", "fluid.id", "solid.f64", "solid.slot_with", "solid.springs",
                                       "dem", "dem.ref", "couple.ext", "avg.0"};
   for (size_t i = 0; i < sizeof state / sizeof state[0]; i++) cr_assert(has_block(&ra, state[i]), "%s", state[i]);
   io_ckpt_close(&ra);
-  assert_same_state(pa, pb, 10);
+  assert_same_state(pa, pb, 11);
 
   /* the resumed run's table holds every row of the straight one, once */
   snprintf(pa, sizeof pa, "%s/diagnostics.csv", a);
@@ -386,20 +386,20 @@ static void stop_in_settling(const char *case_path, const char *opts, const char
  * that the stage runs its whole time.settle, ~3 s of wall time). */
 Test(restart, sigint_while_the_grains_settle_resumes_bit_for_bit, .timeout = 300) {
   stop_in_settling(CASE, "--set time.settle=6 --set time.settle_speed=1e-9", "time.settle: the settling stage", SIGINT,
-                   "settle_grains_", 10, (unsigned)time(NULL) ^ 0x5bd1e995u);
+                   "settle_grains_", 11, (unsigned)time(NULL) ^ 0x5bd1e995u);
 }
 
 /* SIGTERM while the liquid settles around the settled grains. */
 Test(restart, sigterm_while_the_liquid_settles_resumes_bit_for_bit, .timeout = 300) {
   stop_in_settling(CASE, "--set time.settle_liquid=3", "time.settle_liquid: the liquid's settling", SIGTERM,
-                   "settle_liquid_", 10, (unsigned)time(NULL) ^ 0x2545f491u);
+                   "settle_liquid_", 11, (unsigned)time(NULL) ^ 0x2545f491u);
 }
 
 /* A liquid alone (the hydrostatic tank at Δx = 6 mm, its 0.3 s settling
  * stage lengthened to 0.5 s, ~6 s of wall time): SIGTERM while it settles. */
 Test(restart, sigterm_while_a_liquid_alone_settles_resumes_bit_for_bit, .timeout = 300) {
   stop_in_settling(SRC "/cases/hydrostatic.yaml", "--set fluid.dx=0.006 --set time.settle=0.5",
-                   "time.settle: the settling stage", SIGTERM, "settle_liquid_", 4, (unsigned)time(NULL) ^ 0x68e31da4u);
+                   "time.settle: the settling stage", SIGTERM, "settle_liquid_", 5, (unsigned)time(NULL) ^ 0x68e31da4u);
 }
 
 /* A complete VTK file ends with its closing tag. */
