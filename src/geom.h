@@ -382,5 +382,19 @@ struct geom_surface {
 void geom_surface_extract(const struct geom *walls, const double lo[3], const double hi[3], double dx,
                           struct geom_surface *out);
 void geom_surface_free(struct geom_surface *s);
+/* The same surface handed over as it is found, so that a writer need not
+ * hold it (a large container at a fine spacing has millions of triangles):
+ * every vertex once, in the order of its index, and every triangle once
+ * (either callback may be NULL). The order is fixed, so passes over the
+ * same walls see the same surface; the totals come back in n_vert, n_tri
+ * (each may be NULL). Memory: two node layers, geom_surface_work_bytes. */
+struct geom_surface_sink {
+  void *ctx;
+  void (*vertex)(void *ctx, const double p[3]);
+  void (*triangle)(void *ctx, const int32_t v[3]);
+};
+void geom_surface_stream(const struct geom *walls, const double lo[3], const double hi[3], double dx,
+                         const struct geom_surface_sink *sink, size_t *n_vert, size_t *n_tri);
+size_t geom_surface_work_bytes(const double lo[3], const double hi[3], double dx);
 
 #endif

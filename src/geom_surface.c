@@ -16,10 +16,11 @@ struct surf_grid {
   int n[3];
 };
 
-/* Growable output arrays. */
+/* Where the surface goes: the sink, and the counts so far (a vertex's index
+ * is its place in the order of discovery, whether or not the sink keeps it). */
 struct surf_out {
-  struct geom_surface *s;
-  size_t cap_vert, cap_tri;
+  const struct geom_surface_sink *sink;
+  size_t n_vert, n_tri;
 };
 
 static void node_pos(const struct surf_grid *g, int i, int j, int k, double p[3]) {
@@ -67,14 +68,9 @@ static void edge_point(const struct geom *walls, const double a[3], double va, c
 }
 
 static int32_t add_vertex(struct surf_out *o, const double p[3]) {
-  struct geom_surface *s = o->s;
-  if (s->n_vert == o->cap_vert) {
-    o->cap_vert = o->cap_vert ? 2 * o->cap_vert : 1024;
-    s->xyz = core_realloc(s->xyz, o->cap_vert * 3 * sizeof *s->xyz);
-  }
-  memcpy(s->xyz + 3 * s->n_vert, p, 3 * sizeof *p);
-  CORE_ASSERT(s->n_vert < INT32_MAX);
-  return (int32_t)s->n_vert++;
+  CORE_ASSERT(o->n_vert < INT32_MAX);
+  if (o->sink->vertex) o->sink->vertex(o->sink->ctx, p);
+  return (int32_t)o->n_vert++;
 }
 
 /* Adds a triangle. Its orientation is decided on the midpoints of its three
@@ -82,24 +78,14 @@ static int32_t add_vertex(struct surf_out *o, const double p[3]) {
  * the normal should point along `up`, from the wall side to the domain. */
 static void add_triangle(struct surf_out *o, int32_t a, int32_t b, int32_t c, const double ma[3],
                          const double mb[3], const double mc[3], const double up[3]) {
-  struct geom_surface *s = o->s;
   double e1[3], e2[3], nrm[3];
   vec3_sub(mb, ma, e1);
   vec3_sub(mc, ma, e2);
   vec3_cross(e1, e2, nrm);
-  if (vec3_dot(nrm, up) < 0.0) {
-    int32_t t = b;
-    b = c;
-    c = t;
-  }
-  if (s->n_tri == o->cap_tri) {
-    o->cap_tri = o->cap_tri ? 2 * o->cap_tri : 1024;
-    s->tri = core_realloc(s->tri, o->cap_tri * 3 * sizeof *s->tri);
-  }
-  s->tri[3 * s->n_tri] = a;
-  s->tri[3 * s->n_tri + 1] = b;
-  s->tri[3 * s->n_tri + 2] = c;
-  s->n_tri++;
+  const int flip = vec3_dot(nrm, up) < 0.0;
+  const int32_t v[3] = {a, flip ? c : b, flip ? b : c};
+  if (o->sink->triangle) o->sink->triangle(o->sink->ctx, v);
+  o->n_tri++;
 }
 
 /* One cube layer between node layers k and k + 1. */
@@ -185,22 +171,31 @@ static void polygonise_layer(struct surf_layer *L, struct surf_out *o) {
     }
 }
 
-void geom_surface_extract(const struct geom *walls, const double lo[3], const double hi[3], double dx,
-                          struct geom_surface *out) {
-  memset(out, 0, sizeof *out);
+static void surface_grid(const double lo[3], const double hi[3], double dx, struct surf_grid *g) {
   CORE_ASSERT(dx > 0.0);
-  struct surf_grid g;
-  g.dx = dx;
+  g->dx = dx;
   for (int a = 0; a < 3; a++) { /* padded by a cell so that containers close */
-    g.lo[a] = lo[a] - dx;
-    g.n[a] = (int)ceil((hi[a] - lo[a]) / dx - 1e-9) + 3;
+    g->lo[a] = lo[a] - dx;
+    g->n[a] = (int)ceil((hi[a] - lo[a]) / dx - 1e-9) + 3;
   }
+}
+
+size_t geom_surface_work_bytes(const double lo[3], const double hi[3], double dx) {
+  struct surf_grid g;
+  surface_grid(lo, hi, dx, &g);
+  return (size_t)g.n[0] * g.n[1] * (2 * sizeof(double) + 2 * 7 * sizeof(int32_t));
+}
+
+void geom_surface_stream(const struct geom *walls, const double lo[3], const double hi[3], double dx,
+                         const struct geom_surface_sink *sink, size_t *n_vert, size_t *n_tri) {
+  struct surf_grid g;
+  surface_grid(lo, hi, dx, &g);
   size_t layer = (size_t)g.n[0] * g.n[1];
   double *phi[2] = {core_alloc(layer * sizeof(double)), core_alloc(layer * sizeof(double))};
   int32_t *cache[2] = {core_alloc(7 * layer * sizeof(int32_t)), core_alloc(7 * layer * sizeof(int32_t))};
   memset(cache[0], 0xff, 7 * layer * sizeof(int32_t)); /* -1: no vertex yet */
   sample_layer(walls, &g, 0, phi[0]);
-  struct surf_out o = {out, 0, 0};
+  struct surf_out o = {sink, 0, 0};
   for (int k = 0; k + 1 < g.n[2]; k++) {
     sample_layer(walls, &g, k + 1, phi[1]);
     memset(cache[1], 0xff, 7 * layer * sizeof(int32_t));
@@ -218,6 +213,42 @@ void geom_surface_extract(const struct geom *walls, const double lo[3], const do
   free(phi[1]);
   free(cache[0]);
   free(cache[1]);
+  if (n_vert) *n_vert = o.n_vert;
+  if (n_tri) *n_tri = o.n_tri;
+}
+
+/* The in-memory sink: growable arrays. */
+struct surf_arrays {
+  struct geom_surface *s;
+  size_t cap_vert, cap_tri;
+};
+
+static void keep_vertex(void *ctx, const double p[3]) {
+  struct surf_arrays *a = ctx;
+  struct geom_surface *s = a->s;
+  if (s->n_vert == a->cap_vert) {
+    a->cap_vert = a->cap_vert ? 2 * a->cap_vert : 1024;
+    s->xyz = core_realloc(s->xyz, a->cap_vert * 3 * sizeof *s->xyz);
+  }
+  memcpy(s->xyz + 3 * s->n_vert++, p, 3 * sizeof *p);
+}
+
+static void keep_triangle(void *ctx, const int32_t v[3]) {
+  struct surf_arrays *a = ctx;
+  struct geom_surface *s = a->s;
+  if (s->n_tri == a->cap_tri) {
+    a->cap_tri = a->cap_tri ? 2 * a->cap_tri : 1024;
+    s->tri = core_realloc(s->tri, a->cap_tri * 3 * sizeof *s->tri);
+  }
+  memcpy(s->tri + 3 * s->n_tri++, v, 3 * sizeof *v);
+}
+
+void geom_surface_extract(const struct geom *walls, const double lo[3], const double hi[3], double dx,
+                          struct geom_surface *out) {
+  memset(out, 0, sizeof *out);
+  struct surf_arrays a = {out, 0, 0};
+  const struct geom_surface_sink sink = {&a, keep_vertex, keep_triangle};
+  geom_surface_stream(walls, lo, hi, dx, &sink, NULL, NULL);
 }
 
 void geom_surface_free(struct geom_surface *s) {

@@ -412,45 +412,111 @@ int io_write_vtp_points(const char *path, size_t n, const double *x, const doubl
 /* ------------------------------------------------------------------------ */
 /* .vtp triangle surface                                                     */
 
+/* The surface's arrays: Float32 points (ParaView draws them; 7 digits are
+ * 1 µm in a 10 m container) and Int32 connectivity, half the bytes of
+ * doubles and Int64 (a 0.46 m channel at 2Δx: 175 000 triangles); offsets in
+ * Int64 only where 3 n_tri would not fit an Int32. */
+static int surface_i64_offsets(uint64_t n_tri) { return 3 * n_tri > (uint64_t)INT32_MAX; }
+
+int io_vtp_surface_open(struct io_vtp_surface *w, const char *path, size_t n_vert, size_t n_tri, const char *comment,
+                        struct core_err *err) {
+  memset(w, 0, sizeof *w);
+  CORE_ASSERT(n_vert <= (size_t)INT32_MAX);
+  int rc = io_file_open(&w->f, path, err);
+  if (rc) return rc;
+  FILE *fp = w->f.fp;
+  w->n_vert = n_vert;
+  w->n_tri = n_tri;
+  w->buf = core_alloc(IO_CHUNK_BYTES);
+  vtp_begin(fp, comment, n_vert, 0, n_tri);
+  const uint64_t nv = w->n_vert, nt = w->n_tri, off_size = surface_i64_offsets(nt) ? 8 : 4;
+  uint64_t off = 0;
+  fputs("      <Points>\n", fp);
+  put_array_header(fp, "        ", "Float32", "Points", 3, off);
+  off += 8 + nv * 12;
+  fputs("      </Points>\n", fp);
+  fputs("      <Polys>\n", fp);
+  put_array_header(fp, "        ", "Int32", "connectivity", 1, off);
+  off += 8 + nt * 12;
+  put_array_header(fp, "        ", off_size == 8 ? "Int64" : "Int32", "offsets", 1, off);
+  fputs("      </Polys>\n", fp);
+  fputs("    </Piece>\n", fp);
+  fputs("  </PolyData>\n", fp);
+  fputs("  <AppendedData encoding=\"raw\">\n   _", fp);
+  put_block_header(fp, nv * 12);
+  return CORE_OK;
+}
+
+static void surface_put(struct io_vtp_surface *w, const void *v, size_t len) {
+  if (w->used + len > IO_CHUNK_BYTES) {
+    fwrite(w->buf, 1, w->used, w->f.fp);
+    w->used = 0;
+  }
+  memcpy(w->buf + w->used, v, len);
+  w->used += len;
+}
+
+void io_vtp_surface_point(struct io_vtp_surface *w, const double p[3]) {
+  CORE_ASSERT(!w->in_polys);
+  const float v[3] = {(float)p[0], (float)p[1], (float)p[2]};
+  surface_put(w, v, sizeof v);
+  w->put_vert++;
+}
+
+/* Ends the points' block (all of them written) and opens the connectivity's. */
+static void surface_begin_polys(struct io_vtp_surface *w) {
+  if (w->in_polys) return;
+  fwrite(w->buf, 1, w->used, w->f.fp);
+  w->used = 0;
+  put_block_header(w->f.fp, w->n_tri * 12);
+  w->in_polys = 1;
+}
+
+void io_vtp_surface_triangle(struct io_vtp_surface *w, const int32_t v[3]) {
+  surface_begin_polys(w);
+  surface_put(w, v, 3 * sizeof *v);
+  w->put_tri++;
+}
+
+int io_vtp_surface_close(struct io_vtp_surface *w, struct core_err *err) {
+  surface_begin_polys(w);
+  fwrite(w->buf, 1, w->used, w->f.fp);
+  w->used = 0;
+  const int wide = surface_i64_offsets(w->n_tri);
+  put_block_header(w->f.fp, w->n_tri * (wide ? 8 : 4));
+  for (uint64_t t = 1; t <= w->n_tri; t++) {
+    if (wide) {
+      const int64_t o = (int64_t)(3 * t);
+      surface_put(w, &o, sizeof o);
+    } else {
+      const int32_t o = (int32_t)(3 * t);
+      surface_put(w, &o, sizeof o);
+    }
+  }
+  fwrite(w->buf, 1, w->used, w->f.fp);
+  free(w->buf);
+  w->buf = NULL;
+  fputs("\n  </AppendedData>\n</VTKFile>\n", w->f.fp);
+  if (w->put_vert != w->n_vert || w->put_tri != w->n_tri) {
+    io_file_abort(&w->f);
+    return core_fail(err, CORE_ERR_IO, "%s: not written: %llu points and %llu triangles announced, %llu and %llu came",
+                     w->f.path, (unsigned long long)w->n_vert, (unsigned long long)w->n_tri,
+                     (unsigned long long)w->put_vert, (unsigned long long)w->put_tri);
+  }
+  return io_file_commit(&w->f, err);
+}
+
 int io_write_vtp_surface(const char *path, size_t n_vert, const double *xyz, size_t n_tri,
                          const int32_t *tri, const char *comment, struct core_err *err) {
   CORE_ASSERT(n_vert == 0 || xyz);
   CORE_ASSERT(n_tri == 0 || tri);
   for (size_t i = 0; i < 3 * n_tri; i++) CORE_ASSERT(tri[i] >= 0 && (size_t)tri[i] < n_vert);
-
-  struct io_file f;
-  int rc = io_file_open(&f, path, err);
+  struct io_vtp_surface w;
+  int rc = io_vtp_surface_open(&w, path, n_vert, n_tri, comment, err);
   if (rc) return rc;
-  FILE *fp = f.fp;
-
-  vtp_begin(fp, comment, n_vert, 0, n_tri);
-  uint64_t off = 0;
-  const uint64_t nv = (uint64_t)n_vert, nt = (uint64_t)n_tri;
-  fputs("      <Points>\n", fp);
-  put_array_header(fp, "        ", "Float64", "Points", 3, off);
-  off += 8 + nv * 24;
-  fputs("      </Points>\n", fp);
-  fputs("      <Polys>\n", fp);
-  put_array_header(fp, "        ", "Int64", "connectivity", 1, off);
-  off += 8 + nt * 3 * 8;
-  put_array_header(fp, "        ", "Int64", "offsets", 1, off);
-  fputs("      </Polys>\n", fp);
-  fputs("    </Piece>\n", fp);
-  fputs("  </PolyData>\n", fp);
-  fputs("  <AppendedData encoding=\"raw\">\n   _", fp);
-
-  put_block_header(fp, nv * 24);
-  if (n_vert) fwrite(xyz, 24, n_vert, fp);
-  unsigned char *buf = core_alloc(IO_CHUNK_BYTES);
-  put_block_header(fp, nt * 3 * 8);
-  const void *conn[1] = {tri};
-  put_interleaved(fp, buf, 3 * n_tri, 1, conn, IO_I32, IO_I64);
-  put_block_header(fp, nt * 8);
-  put_i64_seq(fp, buf, n_tri, 3, 3);
-  free(buf);
-
-  fputs("\n  </AppendedData>\n</VTKFile>\n", fp);
-  return io_file_commit(&f, err);
+  for (size_t v = 0; v < n_vert; v++) io_vtp_surface_point(&w, xyz + 3 * v);
+  for (size_t t = 0; t < n_tri; t++) io_vtp_surface_triangle(&w, tri + 3 * t);
+  return io_vtp_surface_close(&w, err);
 }
 
 /* ------------------------------------------------------------------------ */

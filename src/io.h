@@ -67,6 +67,22 @@ int io_write_vtp_points(const char *path, size_t n, const double *x, const doubl
 int io_write_vtp_surface(const char *path, size_t n_vert, const double *xyz, size_t n_tri,
                          const int32_t *tri, const char *comment, struct core_err *err);
 
+/* The same file written as the surface comes, holding none of it: open with
+ * the counts, then every point, then every triangle (in index order), then
+ * close, which commits the file only if the counts were met. */
+struct io_vtp_surface {
+  struct io_file f;
+  uint64_t n_vert, n_tri, put_vert, put_tri;
+  int in_polys;       /* the points' block is complete */
+  unsigned char *buf; /* a chunk of the block being written */
+  size_t used;
+};
+int io_vtp_surface_open(struct io_vtp_surface *w, const char *path, size_t n_vert, size_t n_tri, const char *comment,
+                        struct core_err *err);
+void io_vtp_surface_point(struct io_vtp_surface *w, const double p[3]);
+void io_vtp_surface_triangle(struct io_vtp_surface *w, const int32_t v[3]);
+int io_vtp_surface_close(struct io_vtp_surface *w, struct core_err *err);
+
 /* --- ParaView time series --- */
 struct io_pvd {
   char path[4096];

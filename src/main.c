@@ -293,10 +293,14 @@ static void print_check(const struct sim *s) {
          : c->output.vtk                 ? " (frames as .vtp)"
                                          : " (no particle frames: output.vtk and output.hdf5 off)");
   print_check_checkpoints(c, s);
-  printf("memory        %.1f MB (%d bytes per liquid particle, %d per grain, + grids); up to %.1f MB more while\n"
-         "              walls.vtp is built, and the program's own (~10 MB)\n",
+  const double surface = sim_budget_surface_bytes(c, s->domain_lo, s->domain_hi, NULL);
+  char more[64];
+  if (surface >= 1e5) snprintf(more, sizeof more, "%.1f MB", surface / 1e6);
+  else snprintf(more, sizeof more, "%.0f kB", surface / 1e3);
+  printf("memory        %.1f MB (%d bytes per liquid particle, %d per grain, + grids); up to %s more while\n"
+         "              walls.vtp is written, and the program's own (~10 MB)\n",
          (double)sim_bytes(s) / 1e6, PART_FLUID_BYTES_HELD(s->fluid.grain_fields, s->fluid.wall_motion_fields),
-         PART_SOLID_BYTES, sim_budget_surface_bytes(c, s->domain_lo, s->domain_hi, NULL) / 1e6);
+         PART_SOLID_BYTES, more);
   printf("case hash     %016llx\n", (unsigned long long)c->hash);
 }
 

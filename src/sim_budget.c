@@ -217,16 +217,14 @@ double sim_budget_surface_bytes(const struct config_case *c, const double lo[3],
   const double dx = sim_walls_surface_dx(c, smallest_diameter(&c->grains), lo, hi);
   double n[3];
   for (int a = 0; a < 3; a++) n[a] = ceil(fmax(0.0, hi[a] - lo[a]) / dx) + 7.0; /* 2 dx of margin, the padding */
-  const double layer = n[0] * n[1], faces = 2.0 * (n[0] * n[1] + n[1] * n[2] + n[0] * n[2]);
-  if (nodes) *nodes = layer * n[2];
-  /* two layers of φ and the edge caches (72 B per node of a layer); per cell
-   * of the surface, taken as the domain box's faces, 8 triangles (12 B) and 4
-   * points (24 B), twice for the arrays' doubling growth (the water dam
-   * break's channel at 2Δx: 7.8 triangles and 3.9 points per face cell) */
-  return 72.0 * layer + 2.0 * faces * (8 * 12.0 + 4 * 24.0);
+  if (nodes) *nodes = n[0] * n[1] * n[2];
+  /* the surface goes to the file as it is found (sim_run.c): what it holds
+   * is two node layers of φ and their edge caches, geom_surface_work_bytes
+   * (72 B per node of a layer) */
+  return 72.0 * n[0] * n[1];
 }
 
-/* walls.vtp: built once, at the start of the run, beside everything else. */
+/* walls.vtp: written once, at the start of the run, beside everything else. */
 static void surface_terms(const struct config_case *c, const double lo[3], const double hi[3], struct sim_budget *b) {
   double nodes;
   const double bytes = sim_budget_surface_bytes(c, lo, hi, &nodes);

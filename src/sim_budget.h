@@ -38,8 +38,9 @@ void sim_budget_estimate(const struct config_case *c, const double lo[3], const 
  * domain's longest side [m] (sim_run.c, and the estimate below). */
 double sim_walls_surface_dx(const struct config_case *c, double d_min, const double lo[3], const double hi[3]);
 
-/* The walls' surface for walls.vtp while it is built (its grid's nodes into
- * *nodes if not NULL) [bytes]: part of the estimate, and freed once written. */
+/* What writing walls.vtp holds (its grid's nodes into *nodes if not NULL)
+ * [bytes]: two node layers, the surface itself goes straight to the file;
+ * part of the estimate, and freed once written. */
 double sim_budget_surface_bytes(const struct config_case *c, const double lo[3], const double hi[3], double *nodes);
 
 /* CORE_OK if the estimate fits the limit, else CORE_ERR_MEMORY with

@@ -61,6 +61,13 @@ static void path_join(char *out, size_t len, const char *dir, const char *name) 
   snprintf(out, len, "%s/%s", dir, name);
 }
 
+static void walls_point(void *w, const double p[3]) { io_vtp_surface_point(w, p); }
+static void walls_triangle(void *w, const int32_t v[3]) { io_vtp_surface_triangle(w, v); }
+
+/* walls.vtp in three passes over the walls' grid (count, points, triangles)
+ * straight into the file: the surface is never held, so its memory is two
+ * node layers whatever the container's size (it was the run's peak: 6.3 MB
+ * of triangles beside the store of the benchmark's 110 000 particles). */
 static int write_walls(const struct sim *s, struct run_out *o, struct core_err *err) {
   double dmin = INFINITY; /* the grains' smallest diameter (grains alone) */
   for (size_t i = 0; i < s->solid.n_local; i++) dmin = fmin(dmin, s->solid.diam[i]);
@@ -70,13 +77,18 @@ static int write_walls(const struct sim *s, struct run_out *o, struct core_err *
     lo[d] = s->domain_lo[d] - 2 * dx;
     hi[d] = s->domain_hi[d] + 2 * dx;
   }
-  struct geom_surface surf;
-  geom_surface_extract(s->walls_now, lo, hi, dx, &surf);
+  size_t n_vert, n_tri;
+  const struct geom_surface_sink count = {NULL, NULL, NULL};
+  geom_surface_stream(s->walls_now, lo, hi, dx, &count, &n_vert, &n_tri);
   char path[4200];
   path_join(path, sizeof path, o->dir, "walls.vtp");
-  int rc = io_write_vtp_surface(path, surf.n_vert, surf.xyz, surf.n_tri, surf.tri, o->comment, err);
-  geom_surface_free(&surf);
-  return rc;
+  struct io_vtp_surface w;
+  int rc = io_vtp_surface_open(&w, path, n_vert, n_tri, o->comment, err);
+  if (rc) return rc;
+  const struct geom_surface_sink points = {&w, walls_point, NULL}, triangles = {&w, NULL, walls_triangle};
+  geom_surface_stream(s->walls_now, lo, hi, dx, &points, NULL, NULL);
+  geom_surface_stream(s->walls_now, lo, hi, dx, &triangles, NULL, NULL);
+  return io_vtp_surface_close(&w, err);
 }
 
 /* One frame of a particle set: PREFIX_NNNNNN.vtp, added to its .pvd

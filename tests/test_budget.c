@@ -33,9 +33,11 @@ Test(budget, bounds_the_setup_liquid) { expect_bound(SRC "/cases/hydrostatic.yam
 Test(budget, bounds_the_setup_grains) { expect_bound(SRC "/tests/cases/bed.yaml"); }
 Test(budget, bounds_the_setup_coupled) { expect_bound(SRC "/tests/cases/tiny.yaml"); }
 
-/* The walls' surface for walls.vtp, as sim_run builds it (at 2Δx with
- * liquid): the estimate covers its arrays at twice their size (the doubling
- * growth's most), for a box channel and a drum. */
+/* walls.vtp as sim_run writes it (at 2Δx with liquid): the surface goes
+ * straight to the file, so what the run holds is the extraction's two node
+ * layers (geom_surface_work_bytes). The estimate covers them, and it is far
+ * below what the surface itself would take in memory (which it counted until
+ * 0.12, when the surface was held whole). */
 static void expect_surface_bound(const char *path, double dx) {
   struct config_case c;
   struct core_err err = {{0}};
@@ -44,14 +46,16 @@ static void expect_surface_bound(const char *path, double dx) {
   cr_assert_eq(sim_setup(&s, &c, &err), CORE_OK, "%s", err.msg);
   double lo[3], hi[3];
   for (int a = 0; a < 3; a++) lo[a] = s.domain_lo[a] - 2 * dx, hi[a] = s.domain_hi[a] + 2 * dx;
-  struct geom_surface surf;
-  geom_surface_extract(s.walls_now, lo, hi, dx, &surf);
-  const double used = (double)surf.n_vert * 3 * sizeof(double) + (double)surf.n_tri * 3 * sizeof(int32_t);
+  size_t n_vert, n_tri;
+  const struct geom_surface_sink count = {NULL, NULL, NULL};
+  geom_surface_stream(s.walls_now, lo, hi, dx, &count, &n_vert, &n_tri);
+  const double held = (double)geom_surface_work_bytes(lo, hi, dx);
+  const double whole = (double)n_vert * 3 * sizeof(double) + (double)n_tri * 3 * sizeof(int32_t);
   const double est = sim_budget_surface_bytes(&c, s.domain_lo, s.domain_hi, NULL);
-  cr_expect(surf.n_tri > 0, "%s: no surface", path);
-  cr_expect(est >= 2.0 * used, "%s: estimate %.3g B below twice the %.3g B of the surface", path, est, used);
-  cr_expect(est <= 20.0 * used + 1e6, "%s: estimate %.3g B, surface %.3g B: too loose to be useful", path, est, used);
-  geom_surface_free(&surf);
+  cr_expect(n_tri > 0, "%s: no surface", path);
+  cr_expect(est >= held, "%s: estimate %.3g B below the %.3g B of the extraction's layers", path, est, held);
+  cr_expect(est <= 2.0 * held, "%s: estimate %.3g B, layers %.3g B: too loose to be useful", path, est, held);
+  cr_expect(est < 0.5 * whole, "%s: estimate %.3g B, the whole surface %.3g B", path, est, whole);
   sim_free(&s);
   config_free(&c);
 }

@@ -678,6 +678,43 @@ static int cmp_edge(const void *a, const void *b) {
   return (*x > *y) - (*x < *y);
 }
 
+/* The streamed surface (walls.vtp is written from it, sim_run.c) is the
+ * extracted one, vertex for vertex and triangle for triangle, on each pass. */
+struct stream_check {
+  const struct geom_surface *ref;
+  size_t v, t, bad;
+};
+static void check_vertex(void *ctx, const double p[3]) {
+  struct stream_check *c = ctx;
+  if (c->v >= c->ref->n_vert || memcmp(p, c->ref->xyz + 3 * c->v, 3 * sizeof *p)) c->bad++;
+  c->v++;
+}
+static void check_triangle(void *ctx, const int32_t v[3]) {
+  struct stream_check *c = ctx;
+  if (c->t >= c->ref->n_tri || memcmp(v, c->ref->tri + 3 * c->t, 3 * sizeof *v)) c->bad++;
+  c->t++;
+}
+
+Test(surface, streamed_is_the_extracted_surface) {
+  struct geom g;
+  double lo[3] = {0, 0, 0}, hi[3] = {0.4, 0.06, 0.15};
+  box_walls(&g, lo, hi);
+  struct geom_surface ref;
+  geom_surface_extract(&g, lo, hi, 0.0071, &ref);
+  for (int pass = 0; pass < 2; pass++) {
+    struct stream_check c = {&ref, 0, 0, 0};
+    const struct geom_surface_sink sink = {&c, pass ? NULL : check_vertex, pass ? check_triangle : NULL};
+    size_t nv, nt;
+    geom_surface_stream(&g, lo, hi, 0.0071, &sink, &nv, &nt);
+    cr_expect(nv == ref.n_vert && nt == ref.n_tri, "pass %d: %zu/%zu vertices, %zu/%zu triangles", pass, nv,
+              ref.n_vert, nt, ref.n_tri);
+    cr_expect(c.v == (pass ? 0 : ref.n_vert) && c.t == (pass ? ref.n_tri : 0), "pass %d: callbacks", pass);
+    cr_expect(c.bad == 0, "pass %d: %zu differ", pass, c.bad);
+  }
+  geom_surface_free(&ref);
+  geom_free(&g);
+}
+
 Test(surface, box_is_closed_on_phi_zero_with_the_right_area) {
   struct geom g;
   double lo[3] = {0, 0, 0}, hi[3] = {0.4, 0.06, 0.15};

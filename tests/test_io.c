@@ -391,19 +391,19 @@ Test(io, vtp_surface) {
   cr_assert_not_null(strstr(buf, "NumberOfPolys=\"2\""));
   cr_assert_null(strstr(buf, "<Verts>"));
   struct arr a = get_array(buf, len, "<Points>", "Points");
-  cr_assert_str_eq(a.type, "Float64");
+  cr_assert_str_eq(a.type, "Float32");
   cr_assert_eq(a.ncomp, 3);
-  cr_assert_eq(a.nbytes, sizeof xyz);
-  for (int i = 0; i < 12; i++) cr_assert_eq(rd_f64(&a, i), xyz[i]);
+  cr_assert_eq(a.nbytes, 12 * 4);
+  for (int i = 0; i < 12; i++) cr_assert_eq(rd_f32(&a, i), (float)xyz[i]);
   a = get_array(buf, len, "<Polys>", "connectivity");
-  cr_assert_str_eq(a.type, "Int64");
-  cr_assert_eq(a.nbytes, 6 * 8);
-  for (int i = 0; i < 6; i++) cr_assert_eq(rd_i64(&a, i), tri[i]);
+  cr_assert_str_eq(a.type, "Int32");
+  cr_assert_eq(a.nbytes, 6 * 4);
+  for (int i = 0; i < 6; i++) cr_assert_eq(rd_i32(&a, i), tri[i]);
   a = get_array(buf, len, "<Polys>", "offsets");
-  cr_assert_str_eq(a.type, "Int64");
-  cr_assert_eq(a.nbytes, 2 * 8);
-  cr_assert_eq(rd_i64(&a, 0), 3);
-  cr_assert_eq(rd_i64(&a, 1), 6);
+  cr_assert_str_eq(a.type, "Int32");
+  cr_assert_eq(a.nbytes, 2 * 4);
+  cr_assert_eq(rd_i32(&a, 0), 3);
+  cr_assert_eq(rd_i32(&a, 1), 6);
   check_xml_prefix(buf);
   free(buf);
 
@@ -414,6 +414,25 @@ Test(io, vtp_surface) {
   a = get_array(buf, len, "<Polys>", "offsets");
   cr_assert_eq(a.nbytes, 0);
   free(buf);
+}
+
+/* The streamed writer commits only the counts it announced: a surface that
+ * came short leaves no file (and no temporary) behind. */
+Test(io, vtp_surface_stream_refuses_a_short_surface) {
+  const double p[3] = {0, 0, 0};
+  const int32_t t[3] = {0, 0, 0};
+  struct core_err err = {{0}};
+  const char *path = in_tmp("short.vtp");
+  struct io_vtp_surface w;
+  cr_assert_eq(io_vtp_surface_open(&w, path, 2, 1, NULL, &err), CORE_OK, "%s", err.msg);
+  io_vtp_surface_point(&w, p);
+  io_vtp_surface_triangle(&w, t);
+  cr_assert_eq(io_vtp_surface_close(&w, &err), CORE_ERR_IO);
+  cr_expect(strstr(err.msg, "2 points and 1 triangles announced, 1 and 1 came") != NULL, "%s", err.msg);
+  cr_expect(access(path, F_OK) != 0, "%s was left behind", path);
+  char tmp[512];
+  snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+  cr_expect(access(tmp, F_OK) != 0, "%s was left behind", tmp);
 }
 
 /* --- .pvd --------------------------------------------------------------- */
