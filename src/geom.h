@@ -283,6 +283,14 @@ enum geom_ball geom_mesh_ball(const struct geom_mesh *m, const double x[3], doub
  * walls, interpolated from node values and gradients (cubic Hermite). A
  * residual R = γ − G(φ) would inherit the kink of φ on an edge's medial
  * surface and interpolate badly; ψ is as smooth as γ. */
+/* The liquid's γ grid spacing unless fluid.gamma_grid_dx sets one, in units
+ * of h. Between the nodes of a box edge the interpolated ∇γ is off by up to
+ * 2.6e-3/h at 0.4 h (test_geom.c, gradient_between_the_nodes_of_an_edge;
+ * 2.9e-3/h at h/3, where the nodes' own quadrature error takes over, and
+ * 6.2e-3/h at h/2, where a deep tank released from its lattice rang up from
+ * its vertical edges: docs/physics-notes.md). */
+#define GEOM_GAMMA_DX_PER_H 0.4
+
 struct geom_gamma {
   struct kernel kern;       /* the kernel γ belongs to (h included) */
   int n_table;              /* entries of the flat-wall table over φ in [0, 2h] */
@@ -310,7 +318,7 @@ struct geom_gamma {
   int32_t *brick_slot;      /* per brick: slot of its first stored node */
   size_t n_slot;            /* stored nodes */
   double *slot_psi;         /* ψ = G⁻¹(γ) per slot (= φ, clamped, where not integrated) */
-  float *slot_data;         /* 9 per slot: ∇ψ (3; cubic Hermite interpolation), then M (6) */
+  float *slot_data;         /* 13 per slot: ∇ψ (3), M (6), ψ_xy ψ_xz ψ_yz ψ_xyz (4; tricubic Hermite) */
   size_t n_residual_nodes;  /* stored nodes where the kernel was integrated (for the log) */
   /* Wall moment M_ij = ∫_wall (y − x)_i n_j W dS (symmetric; xx yy zz xy xz yz),
    * which makes the hydrostatic wall pressure exact in edges, corners and

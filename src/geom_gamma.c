@@ -14,15 +14,21 @@
  * Why Hermite and not trilinear: near an edge γ ≈ G(a) G(b) is curved along
  * the second wall's distance b too, and trilinear interpolation at h/2
  * misses by ~2e-2; cubic Hermite from node values and gradients by ~1e-3.
+ * Why tricubic, with the cross derivatives ψ_xy, ψ_xz, ψ_yz, ψ_xyz at the
+ * nodes (cross_node): without them the component of ∇ψ across an edge of a
+ * cell is interpolated linearly along it, and ∇γ between the nodes of a box
+ * edge was off by up to 1.2e-2/h at h/2 (6 % of it; 6e-3/h with them, 2.6e-3/h
+ * at the default 0.4 h, GEOM_GAMMA_DX_PER_H).
  *
  * Nodes are integrated only where the kernel ball is not provably a half
  * space (geom_ball_class); elsewhere ψ = φ. Only the corners of the cells
  * that touch such a node (and are not deep outside) are stored: ψ, ∇ψ and
- * the wall moment in one slot each, found through 4³-node bricks with a bit
+ * the wall moment and ψ's cross derivatives in one slot each, found through 4³-node bricks with a bit
  * mask (see struct geom_gamma). A cell with all eight corners stored is
  * interpolated; any other cell sees one flat wall or none (or lies outside)
- * and gets the flat formulas at the point, exact there. ∇ψ and M
- * are stored as float (relative error 6e-8), ψ as double. The integral at a node: rays in
+ * and gets the flat formulas at the point, exact there. ∇ψ, M and the
+ * cross derivatives are stored as float (relative error 6e-8), ψ as double.
+ * The integral at a node: rays in
  * N spherical-Fibonacci directions; along each, the inside segments [a, b]
  * within 2h contribute M(b) − M(a) to γ (M the kernel's ball mass) and
  * −s (K(b) − K(a)) to ∇γ (K(t) = 4π ∫_0^t W'(r) r² dr). The same directions
@@ -41,6 +47,9 @@
  * (A product rule in μ = s·n and azimuth about the normal was tried: no
  * better at equal cost.) */
 #define GAMMA_N_DIR 256
+/* Floats per slot: ∇ψ (3), the wall moment M (6), then ψ's cross derivatives
+ * ψ_xy, ψ_xz, ψ_yz, ψ_xyz (4) for the tricubic Hermite interpolation. */
+#define SLOT_F 13
 
 /* Everything the node integration needs, shared read-only by the threads. */
 struct gamma_ctx {
@@ -428,17 +437,37 @@ static uint8_t *assign_slots(struct geom_gamma *gg, const struct gamma_ctx *c) {
   free(need);
   gg->n_slot = count;
   gg->slot_psi = core_alloc((count ? count : 1) * sizeof *gg->slot_psi);
-  gg->slot_data = core_alloc((count ? count : 1) * 9 * sizeof *gg->slot_data);
+  gg->slot_data = core_alloc((count ? count : 1) * SLOT_F * sizeof *gg->slot_data);
   return flag;
 }
 
-static void fill_grid(struct geom_gamma *gg, const struct gamma_ctx *c) {
-  uint8_t *cplx = assign_slots(gg, c);
-  const int n0 = gg->grid_n[0], n1 = gg->grid_n[1];
+/* ∇ψ at node (i, j, k): the slot's where it is stored, else the flat value
+ * there (ψ = φ, node_psi); indices clamped to the grid. */
+static void node_grad(const struct geom_gamma *gg, const struct gamma_ctx *c, double clamp, int i, int j, int k,
+                      double g[3]) {
+  i = i < 0 ? 0 : (i >= gg->grid_n[0] ? gg->grid_n[0] - 1 : i);
+  j = j < 0 ? 0 : (j >= gg->grid_n[1] ? gg->grid_n[1] - 1 : j);
+  k = k < 0 ? 0 : (k >= gg->grid_n[2] ? gg->grid_n[2] - 1 : k);
+  const int32_t slot = node_slot(gg, i, j, k);
+  if (slot >= 0) {
+    const float *d = gg->slot_data + SLOT_F * (size_t)slot;
+    for (int a = 0; a < 3; a++) g[a] = (double)d[a];
+    return;
+  }
+  const double x[3] = {gg->grid_lo[0] + i * gg->grid_dx, gg->grid_lo[1] + j * gg->grid_dx,
+                       gg->grid_lo[2] + k * gg->grid_dx};
+  double psi, m[6];
+  node_psi(c, x, 0, clamp, &psi, g, m);
+}
+
+/* Calls visit(ctx, ijk, slot) for every stored node, the bricks shared out
+ * among the threads (each slot once, by one thread); returns the sum of
+ * what visit returned. */
+typedef size_t (*slot_visit)(void *ctx, const int ijk[3], size_t slot);
+static size_t each_slot(const struct geom_gamma *gg, slot_visit visit, void *ctx) {
   const size_t nb = (size_t)gg->brick_n[0] * gg->brick_n[1] * gg->brick_n[2];
-  double clamp = c->k->support + 2.0 * sqrt(3.0) * gg->grid_dx;
-  size_t count = 0;
-#pragma omp parallel for schedule(dynamic) reduction(+ : count)
+  size_t sum = 0;
+#pragma omp parallel for schedule(dynamic) reduction(+ : sum)
   for (size_t b = 0; b < nb; b++) {
     uint64_t mask = gg->brick_mask[b];
     if (!mask) continue;
@@ -447,19 +476,92 @@ static void fill_grid(struct geom_gamma *gg, const struct gamma_ctx *c) {
     size_t slot = (size_t)gg->brick_slot[b];
     for (int bit = 0; bit < BRICK * BRICK * BRICK; bit++) {
       if (!((mask >> bit) & 1u)) continue;
-      int i = bi * BRICK + bit % BRICK, j = bj * BRICK + (bit / BRICK) % BRICK, k = bk * BRICK + bit / (BRICK * BRICK);
-      size_t id = (size_t)i + (size_t)n0 * ((size_t)j + (size_t)n1 * (size_t)k);
-      double x[3] = {gg->grid_lo[0] + i * gg->grid_dx, gg->grid_lo[1] + j * gg->grid_dx,
-                     gg->grid_lo[2] + k * gg->grid_dx}, g[3], m[6];
-      count += (size_t)node_psi(c, x, cplx[id] & 1, clamp, &gg->slot_psi[slot], g, m);
-      float *d = gg->slot_data + 9 * slot;
-      for (int a = 0; a < 3; a++) d[a] = (float)g[a];
-      for (int q = 0; q < 6; q++) d[3 + q] = (float)m[q];
-      slot++;
+      const int ijk[3] = {bi * BRICK + bit % BRICK, bj * BRICK + (bit / BRICK) % BRICK,
+                          bk * BRICK + bit / (BRICK * BRICK)};
+      sum += visit(ctx, ijk, slot++);
     }
   }
+  return sum;
+}
+
+struct fill_ctx {
+  struct geom_gamma *gg;
+  const struct gamma_ctx *c;
+  const uint8_t *cplx; /* node flags of assign_slots (fill_node only) */
+  double clamp;
+};
+
+/* ψ's cross derivatives at one slot, by fourth-order central differences
+ * of the neighbours' ∇ψ (each the mean of the two or three estimates it
+ * has): what the tricubic Hermite interpolation needs besides ψ and ∇ψ.
+ * Without them (ψ_y interpolated linearly along x, and so on) ∇γ between
+ * the nodes of a box edge was off by up to 1.2e-2/h at h/2, 6 % of it (a
+ * deep tank then rang up from its vertical edges, docs/physics-notes.md). */
+static size_t cross_node(void *ctx, const int ijk[3], size_t slot) {
+  const struct fill_ctx *f = ctx;
+  struct geom_gamma *gg = f->gg;
+  const double dx = gg->grid_dx;
+  /* g[a][s]: ∇ψ at the neighbours along axis a, s = 0..3 at −2, −1, +1, +2 nodes */
+  double g[3][4][3];
+  static const int step[4] = {-2, -1, 1, 2};
+  for (int a = 0; a < 3; a++)
+    for (int sd = 0; sd < 4; sd++) {
+      int q[3] = {ijk[0], ijk[1], ijk[2]};
+      q[a] += step[sd];
+      node_grad(gg, f->c, f->clamp, q[0], q[1], q[2], g[a][sd]);
+    }
+  /* fourth-order central differences, ∂_e f ≈ (f₋₂ − 8 f₋₁ + 8 f₊₁ − f₊₂)/(12 dx) */
+  double cross[4];
+  static const int pa[3] = {0, 0, 1}, pb[3] = {1, 2, 2}; /* xy, xz, yz */
+  for (int p = 0; p < 3; p++) {
+    const int a = pa[p], e = pb[p];
+    const double de = g[e][0][a] - 8.0 * g[e][1][a] + 8.0 * g[e][2][a] - g[e][3][a];
+    const double da = g[a][0][e] - 8.0 * g[a][1][e] + 8.0 * g[a][2][e] - g[a][3][e];
+    cross[p] = (de + da) / (24.0 * dx);
+  }
+  /* ψ_xyz: ∂²ψ_a/∂e∂f over the four diagonal neighbours in the (e, f) plane, for a = x, y, z */
+  double xyz = 0.0;
+  for (int a = 0; a < 3; a++) {
+    const int e = (a + 1) % 3, ff = (a + 2) % 3;
+    double sum = 0.0;
+    for (int q = 0; q < 4; q++) {
+      const int se = q & 1 ? 1 : -1, sf = q & 2 ? 1 : -1;
+      int r[3] = {ijk[0], ijk[1], ijk[2]};
+      r[e] += se;
+      r[ff] += sf;
+      double gr[3];
+      node_grad(gg, f->c, f->clamp, r[0], r[1], r[2], gr);
+      sum += se * sf * gr[a];
+    }
+    xyz += sum / (4.0 * dx * dx);
+  }
+  cross[3] = xyz / 3.0;
+  float *d = gg->slot_data + SLOT_F * slot;
+  for (int q = 0; q < 4; q++) d[9 + q] = (float)cross[q];
+  return 0;
+}
+
+/* ψ, ∇ψ and M of one stored node; 1 if its kernel was integrated. */
+static size_t fill_node(void *ctx, const int ijk[3], size_t slot) {
+  const struct fill_ctx *f = ctx;
+  struct geom_gamma *gg = f->gg;
+  const size_t id = (size_t)ijk[0] + (size_t)gg->grid_n[0] * ((size_t)ijk[1] + (size_t)gg->grid_n[1] * (size_t)ijk[2]);
+  double x[3], g[3], m[6];
+  for (int a = 0; a < 3; a++) x[a] = gg->grid_lo[a] + ijk[a] * gg->grid_dx;
+  const size_t integrated = (size_t)node_psi(f->c, x, f->cplx[id] & 1, f->clamp, &gg->slot_psi[slot], g, m);
+  float *d = gg->slot_data + SLOT_F * slot;
+  for (int a = 0; a < 3; a++) d[a] = (float)g[a];
+  for (int q = 0; q < 6; q++) d[3 + q] = (float)m[q];
+  return integrated;
+}
+
+/* Every stored node's ψ, ∇ψ and M, then (from those) their cross derivatives. */
+static void fill_grid(struct geom_gamma *gg, const struct gamma_ctx *c) {
+  uint8_t *cplx = assign_slots(gg, c);
+  struct fill_ctx f = {gg, c, cplx, c->k->support + 2.0 * sqrt(3.0) * gg->grid_dx};
+  gg->n_residual_nodes = each_slot(gg, fill_node, &f);
   free(cplx);
-  gg->n_residual_nodes = count;
+  each_slot(gg, cross_node, &f);
 }
 
 static int build_parts(struct geom_gamma *gg, const struct geom *walls, const struct kernel *k, double grid_dx,
@@ -674,45 +776,45 @@ static int cell_slots(const struct geom_gamma *gg, const int cell[3], int32_t sl
   return 1;
 }
 
-/* 1-D cubic Hermite minus linear interpolation on [0, 1] (α = slope·dx − Δ
- * at either end), and its derivative in u. */
-static double hermite_corr(double u, double alpha, double beta, double *du) {
-  double w = 1.0 - u;
-  *du = w * (1.0 - 3.0 * u) * alpha - u * (2.0 - 3.0 * u) * beta;
-  return u * w * (w * alpha - u * beta);
+/* 1-D cubic Hermite basis on [0, 1]: the weights of the value at either
+ * end (b[0], b[1]) and of the slope times the cell (b[2], b[3]), and their
+ * derivatives in u. */
+static void hermite_basis(double u, double b[4], double db[4]) {
+  const double u2 = u * u, u3 = u2 * u;
+  b[0] = 2.0 * u3 - 3.0 * u2 + 1.0;
+  b[1] = -2.0 * u3 + 3.0 * u2;
+  b[2] = u3 - 2.0 * u2 + u;
+  b[3] = u3 - u2;
+  db[0] = 6.0 * u2 - 6.0 * u;
+  db[1] = -6.0 * u2 + 6.0 * u;
+  db[2] = 3.0 * u2 - 4.0 * u + 1.0;
+  db[3] = 3.0 * u2 - 2.0 * u;
 }
 
-/* ψ and ∇ψ: trilinear plus, along each axis, the cubic Hermite correction
- * of the cell's four edges in that direction, blended bilinearly across the
- * other two. Exact for all cubic polynomials; continuous across cells. */
+/* ψ and ∇ψ by tricubic Hermite interpolation from the corners' ψ, ∇ψ and
+ * cross derivatives (struct geom_gamma, cross_node): the tensor product of
+ * the 1-D cubic Hermite, exact for every polynomial of degree <= 3 in each
+ * coordinate, C1 across cells. */
 static double psi_eval(const struct geom_gamma *gg, const int32_t slot[8], const double f[3], double grad[3]) {
-  const double dx = gg->grid_dx;
-  double v[8], g[8][3], dt[3] = {0.0, 0.0, 0.0}, val = 0.0;
+  const double dx = gg->grid_dx, dx2 = dx * dx;
+  double bas[3][4], dbas[3][4];
+  for (int a = 0; a < 3; a++) hermite_basis(f[a], bas[a], dbas[a]);
+  double val = 0.0, dt[3] = {0.0, 0.0, 0.0};
   for (int c = 0; c < 8; c++) {
-    const float *d = gg->slot_data + 9 * (size_t)slot[c];
-    v[c] = gg->slot_psi[slot[c]];
-    for (int a = 0; a < 3; a++) g[c][a] = (double)d[a] * dx;
-    double w[3];
-    for (int a = 0; a < 3; a++) w[a] = (c >> a) & 1 ? f[a] : 1.0 - f[a];
-    double sg[3];
-    for (int a = 0; a < 3; a++) sg[a] = (c >> a) & 1 ? 1.0 : -1.0;
-    val += w[0] * w[1] * w[2] * v[c];
-    dt[0] += sg[0] * w[1] * w[2] * v[c];
-    dt[1] += w[0] * sg[1] * w[2] * v[c];
-    dt[2] += w[0] * w[1] * sg[2] * v[c];
-  }
-  for (int a = 0; a < 3; a++) {
-    int b = (a + 1) % 3, e = (a + 2) % 3;
-    for (int edge = 0; edge < 4; edge++) {
-      int bb = edge & 1, be = edge >> 1;
-      int c0 = (bb << b) | (be << e), c1 = c0 | (1 << a);
-      double delta = v[c1] - v[c0], dc;
-      double corr = hermite_corr(f[a], g[c0][a] - delta, g[c1][a] - delta, &dc);
-      double wb = bb ? f[b] : 1.0 - f[b], we = be ? f[e] : 1.0 - f[e];
-      val += wb * we * corr;
-      dt[a] += wb * we * dc;
-      dt[b] += (bb ? 1.0 : -1.0) * we * corr;
-      dt[e] += wb * (be ? 1.0 : -1.0) * corr;
+    const float *d = gg->slot_data + SLOT_F * (size_t)slot[c];
+    /* the corner's data by derivative mask m (bit a: ∂/∂x_a), scaled to the cell */
+    const double D[8] = {gg->slot_psi[slot[c]], d[0] * dx, d[1] * dx, d[9] * dx2,
+                         d[2] * dx,             d[10] * dx2, d[11] * dx2, d[12] * dx2 * dx};
+    const int s[3] = {c & 1, (c >> 1) & 1, (c >> 2) & 1};
+    for (int m = 0; m < 8; m++) {
+      double w = 1.0, wd[3] = {1.0, 1.0, 1.0};
+      for (int a = 0; a < 3; a++) {
+        const int k = ((m >> a) & 1) ? 2 + s[a] : s[a];
+        w *= bas[a][k];
+        for (int e = 0; e < 3; e++) wd[e] *= e == a ? dbas[a][k] : bas[a][k];
+      }
+      val += w * D[m];
+      for (int e = 0; e < 3; e++) dt[e] += wd[e] * D[m];
     }
   }
   for (int a = 0; a < 3; a++) grad[a] = dt[a] / dx;
@@ -723,7 +825,7 @@ static double psi_eval(const struct geom_gamma *gg, const int32_t slot[8], const
 static void moment_eval(const struct geom_gamma *gg, const int32_t slot[8], const double f[3], double m[6]) {
   for (int q = 0; q < 6; q++) m[q] = 0.0;
   for (int c = 0; c < 8; c++) {
-    const float *d = gg->slot_data + 9 * (size_t)slot[c] + 3;
+    const float *d = gg->slot_data + SLOT_F * (size_t)slot[c] + 3;
     double w = ((c & 1) ? f[0] : 1.0 - f[0]) * ((c & 2) ? f[1] : 1.0 - f[1]) * ((c & 4) ? f[2] : 1.0 - f[2]);
     for (int q = 0; q < 6; q++) m[q] += w * (double)d[q];
   }
@@ -850,6 +952,6 @@ size_t geom_gamma_bytes(const struct geom_gamma *gg) {
   if (gg->has_residual)
     b += (size_t)gg->brick_n[0] * (size_t)gg->brick_n[1] * (size_t)gg->brick_n[2] *
              (sizeof *gg->brick_mask + sizeof *gg->brick_slot) +
-         gg->n_slot * (sizeof *gg->slot_psi + 9 * sizeof *gg->slot_data);
+         gg->n_slot * (sizeof *gg->slot_psi + SLOT_F * sizeof *gg->slot_data);
   return b;
 }

@@ -369,6 +369,16 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
   if (!s->has_fluid) return CORE_OK;
   set_params(s);
   const double h = s->sph.kern.h;
+  /* the liquid's walls are those of the run: gates stand for the grains'
+   * settling only. The γ grid first: its build flags every node of the
+   * walls' box (2 B each: 17 MB for the benchmark's channel at 0.4 h), and
+   * done before the liquid's store exists that never adds to the store's
+   * peak. */
+  const struct geom *walls = sim_liquid_walls(s);
+  const double gdx = cfg->fluid.gamma_grid_dx == 0.0 ? GEOM_GAMMA_DX_PER_H * h : cfg->fluid.gamma_grid_dx;
+  if ((rc = geom_gamma_build(&s->gamma, walls, &s->sph.kern, gdx > 0 ? gdx : 0.0, s->domain_lo, s->domain_hi,
+                             err)))
+    return rc;
   /* one allocation of the upper bound, trimmed after the fill: no doubling
    * growth, whose transient copy would set the run's peak memory */
   part_fluid_reserve(&s->fluid, (size_t)lattice_bound(cfg, s->domain_lo, s->domain_hi));
@@ -380,12 +390,6 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
   if (p->eps)
     for (size_t a = 0; a < p->n; a++) p->eps[a] = 1.0;
 
-  /* the liquid's walls are those of the run: gates stand for the grains' settling only */
-  const struct geom *walls = sim_liquid_walls(s);
-  const double gdx = cfg->fluid.gamma_grid_dx == 0.0 ? 0.5 * h : cfg->fluid.gamma_grid_dx;
-  if ((rc = geom_gamma_build(&s->gamma, walls, &s->sph.kern, gdx > 0 ? gdx : 0.0, s->domain_lo, s->domain_hi,
-                             err)))
-    return rc;
   if ((rc = nbr_grid_init(&s->grid, s->domain_lo, s->domain_hi, s->sph.kern.support, err))) return rc;
   if (s->coupled && (rc = sim_couple_setup(s, err))) return rc;
   sim_set_initial_density(s);

@@ -70,7 +70,7 @@ static void liquid_terms(const struct config_case *c, const double lo[3], const 
  * (geom_gamma.c): every node of each body's grid is flagged while it is
  * built (2 B per node; a body in motion has its grid over the domain swept
  * back over its travel: geom_gamma_grid_nodes), then a brick mask stays
- * (~0.2 B per node) and 44 B per stored node, at most those within 4h of
+ * (~0.2 B per node) and 60 B per stored node, at most those within 4h of
  * the domain's faces. */
 static void gamma_term(struct sim_budget *b, const struct config_case *c, const double lo[3], const double hi[3],
                        double h, double gdx, const char *key, const char *remedy) {
@@ -79,7 +79,7 @@ static void gamma_term(struct sim_budget *b, const struct config_case *c, const 
   const double shell = fmin(vol, 2.0 * (l[0] * l[1] + l[1] * l[2] + l[0] * l[2]) * 4.0 * h);
   const double nodes = geom_gamma_grid_nodes(&c->walls, 2.0 * h, gdx, lo, hi);
   struct sim_budget_term *t = add_term(b, nodes, 0.0, "γ grid nodes", key, remedy);
-  t->bytes = 2.0 * nodes + 44.0 * shell / (gdx * gdx * gdx);
+  t->bytes = 2.0 * nodes + 60.0 * shell / (gdx * gdx * gdx);
 }
 
 static double largest_diameter(const struct config_grains *g) {
@@ -108,7 +108,7 @@ static void liquid_grid_terms(const struct config_case *c, const double lo[3], c
     gamma_term(b, c, lo, hi, k.h, fl->gamma_grid_dx, "fluid.gamma_grid_dx",
                "give a larger fluid.gamma_grid_dx (or -1: no grid)");
   else
-    gamma_term(b, c, lo, hi, k.h, 0.5 * k.h, "fluid.dx", "give a larger fluid.dx");
+    gamma_term(b, c, lo, hi, k.h, GEOM_GAMMA_DX_PER_H * k.h, "fluid.dx", "give a larger fluid.dx");
   if (!c->grains.present) return;
   const double hc = c->coupling.length > 0.0 ? c->coupling.length : fmax(2.0 * k.h, 1.5 * largest_diameter(&c->grains));
   if (c->coupling.length > 0.0) gamma_term(b, c, lo, hi, hc, 0.5 * hc, "coupling.length", "give a larger coupling.length");

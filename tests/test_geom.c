@@ -503,15 +503,29 @@ struct tank {
   double lo[3], hi[3];
 };
 
-static void tank_build(struct tank *t) {
+/* The tank with its γ grid at spacing per_h × h. */
+static void tank_build_at(struct tank *t, double per_h) {
   double lo[3] = {0, 0, 0}, hi[3] = {0.09, 0.08, 0.07};
   memcpy(t->lo, lo, sizeof lo);
   memcpy(t->hi, hi, sizeof hi);
   box_walls(&t->g, lo, hi);
   kernel_init(&t->k, KERNEL_WENDLAND_C2, 0.01);
   struct core_err err;
-  cr_assert(geom_gamma_build(&t->gg, &t->g, &t->k, 0.5 * t->k.h, lo, hi, &err) == CORE_OK, "%s", err.msg);
+  cr_assert(geom_gamma_build(&t->gg, &t->g, &t->k, per_h * t->k.h, lo, hi, &err) == CORE_OK, "%s", err.msg);
   cr_assert(t->gg.has_residual && t->gg.n_residual_nodes > 0);
+}
+
+static void tank_build(struct tank *t) { tank_build_at(t, 0.5); }
+
+/* The brute-force ∇γ of the tank at x: central differences (step 1e-3 h) of quad_box_gamma. */
+static void brute_gradient(const struct tank *t, const double x[3], double g[3]) {
+  const double e = 1e-3 * t->k.h;
+  for (int a = 0; a < 3; a++) {
+    double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]};
+    xp[a] += e;
+    xm[a] -= e;
+    g[a] = (quad_box_gamma(&t->k, t->lo, t->hi, xp) - quad_box_gamma(&t->k, t->lo, t->hi, xm)) / (2 * e);
+  }
 }
 
 static void tank_free(struct tank *t) {
@@ -605,19 +619,49 @@ Test(gamma, gradient_vs_finite_difference) {
 Test(gamma, gradient_vs_brute_force) {
   struct tank t;
   tank_build(&t);
-  double h = t.k.h, e = 1e-3 * h;
+  double h = t.k.h;
   double pts[3][3] = {{0.4 * h, 0.04, 0.6 * h}, {0.5 * h, 0.7 * h, 0.45 * h}, {1.3 * h, 0.04, 0.35 * h}};
   for (int p = 0; p < 3; p++) {
     struct geom_wall_sample s = sample(&t.gg, &t.g, pts[p][0], pts[p][1], pts[p][2]);
-    for (int a = 0; a < 3; a++) {
-      double xp[3] = {pts[p][0], pts[p][1], pts[p][2]}, xm[3] = {pts[p][0], pts[p][1], pts[p][2]};
-      xp[a] += e;
-      xm[a] -= e;
-      double fd = (quad_box_gamma(&t.k, t.lo, t.hi, xp) - quad_box_gamma(&t.k, t.lo, t.hi, xm)) / (2 * e);
-      cr_expect(fabs(fd - s.grad_gamma[a]) * h < 1e-2, "point %d axis %d: ∇γ h %.5f brute %.5f", p, a,
-                s.grad_gamma[a] * h, fd * h);
-    }
+    double fd[3];
+    brute_gradient(&t, pts[p], fd);
+    for (int a = 0; a < 3; a++)
+      cr_expect(fabs(fd[a] - s.grad_gamma[a]) * h < 1e-2, "point %d axis %d: ∇γ h %.5f brute %.5f", p, a,
+                s.grad_gamma[a] * h, fd[a] * h);
   }
+  tank_free(&t);
+}
+
+/* ∇γ between the nodes of the default grid (GEOM_GAMMA_DX_PER_H) near a
+ * box edge and corner, against the brute-force gradient: what the wall
+ * terms of the liquid see (sph.c). The error of the interpolated ∇γ acts
+ * as a spurious wall force 2p Δ∇γ/(γρ); at h/2 with the old interpolation
+ * (ψ_y linear along x, no cross derivatives) it reached 0.02/h near a
+ * vertical edge, and a deep tank rang up from there (docs/physics-notes.md).
+ * Measured (tricubic Hermite at 0.4 h, 24 points): max |Δ∇γ| h 2.6e-3, mean
+ * 1.1e-3 (the old interpolation: 4.6e-3 and 1.5e-3; at h/2 1.2e-2 and
+ * 4.1e-3), against |∇γ| h up to 0.75. */
+Test(gamma, gradient_between_the_nodes_of_an_edge) {
+  struct tank t;
+  tank_build_at(&t, GEOM_GAMMA_DX_PER_H);
+  const double h = t.k.h;
+  unsigned st = 2027u;
+  double worst = 0.0, sum = 0.0;
+  const int n = 24;
+  for (int i = 0; i < n; i++) {
+    double x[3] = {urand(&st, 0.05 * h, 2.0 * h), urand(&st, 0.05 * h, 2.0 * h), urand(&st, 0.05 * h, 2.0 * h)};
+    if (i % 3 != 2) x[2] = urand(&st, 0.03, 0.04); /* two in three by the vertical edge, the rest in the corner */
+    struct geom_wall_sample s = sample(&t.gg, &t.g, x[0], x[1], x[2]);
+    double fd[3], e2 = 0.0;
+    brute_gradient(&t, x, fd);
+    for (int a = 0; a < 3; a++) e2 += (fd[a] - s.grad_gamma[a]) * (fd[a] - s.grad_gamma[a]);
+    const double err_h = sqrt(e2) * h;
+    worst = fmax(worst, err_h);
+    sum += err_h;
+  }
+  cr_log_info("∇γ between nodes: max |Δ∇γ| h %.2e, mean %.2e", worst, sum / n);
+  cr_expect(worst < 5e-3, "max |Δ∇γ| h %.2e", worst);
+  cr_expect(sum / n < 1.5e-3, "mean |Δ∇γ| h %.2e", sum / n);
   tank_free(&t);
 }
 

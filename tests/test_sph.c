@@ -64,8 +64,10 @@ Test(sph, tait_equation_of_state_inverts) {
  * the barrier the tank of cases/hydrostatic.yaml settles (its 0.3 s settling
  * stage) and stands for 0.1 s more with no clamp at all, every particle at
  * least 0.35 Δx from its walls (the barrier's equilibrium, ~0.42 Δx); the
- * control without it (`fluid.wall_barrier=0`) clamps within the first
- * 0.1 s of the settling already, so this test can fail. Reference: hydrostatics, where the liquid
+ * control without it (`fluid.wall_barrier=0`, the same settling stage)
+ * clamps (926 times by 0.2 s, 13 224 by 0.3 s; none in the first 0.15 s
+ * since 0.12's γ grid, whose edges are accurate: with 0.11's the clamps
+ * began within 0.1 s), so this test can fail. Reference: hydrostatics, where the liquid
  * must come to rest inside its walls with no guard needed (issue 2). */
 static uint64_t settled_tank(const char *barrier, const char *settle, double stand, double *min_phi_dx) {
   const char *sets[] = {barrier, settle};
@@ -90,7 +92,7 @@ static uint64_t settled_tank(const char *barrier, const char *settle, double sta
 Test(sph, wall_barrier_keeps_a_resting_tank_off_the_guard, .timeout = 600) {
   double phi_on, phi_off;
   const uint64_t on = settled_tank("fluid.wall_barrier=0.45", "time.settle=0.3", 0.1, &phi_on);
-  const uint64_t off = settled_tank("fluid.wall_barrier=0", "time.settle=0.1", 0.0, &phi_off);
+  const uint64_t off = settled_tank("fluid.wall_barrier=0", "time.settle=0.3", 0.0, &phi_off);
   cr_log_info("resting tank: %llu clamps with the barrier (nearest particle %.3f dx), %llu in the settling "
               "stage without (%.3f dx)", (unsigned long long)on, phi_on, (unsigned long long)off, phi_off);
   cr_expect_eq(on, 0, "wall clamps with the barrier: %llu", (unsigned long long)on);
