@@ -39,7 +39,7 @@ coupling:
 
 time:
   end: 0.04
-  settle_liquid: 0.01        # s: the liquid settles around the suspension held still
+  settle_liquid: 0.05        # s: the liquid settles around the suspension held still (0.01 left it at 38 % of g from rest, run.log)
 
 output:
   interval: 0.002

@@ -261,6 +261,24 @@ int sim_damped_steps(struct sim *s, double duration, double tau, const char *sta
   return CORE_OK;
 }
 
+/* How far the liquid at rest is from its equilibrium: its accelerations
+ * (gravity and the grains' pair reactions included), rms and largest.
+ * Serial: once per run. */
+static void rest_residual(const struct part_fluid *p, struct sim_rest *r) {
+  double sum = 0.0, max2 = -1.0;
+  r->max_id = -1;
+  for (size_t a = 0; a < p->n_local; a++) {
+    double acc[3] = {p->ax[a], p->ay[a], p->az[a]};
+    if (p->grain_fields) acc[0] += p->cax[a], acc[1] += p->cay[a], acc[2] += p->caz[a];
+    const double a2 = vec3_dot(acc, acc);
+    sum += a2;
+    if (a2 > max2) max2 = a2, r->max_id = p->id[a];
+  }
+  r->known = p->n_local > 0;
+  r->rms = r->known ? sqrt(sum / (double)p->n_local) : 0.0;
+  r->max = r->known ? sqrt(max2) : 0.0;
+}
+
 void sim_restart_at_rest(struct sim *s) {
   struct part_fluid *p = &s->fluid;
   const size_t bytes = p->n_local * sizeof(double);
@@ -273,6 +291,7 @@ void sim_restart_at_rest(struct sim *s) {
   s->dt_last = 0.0;
   sim_evaluate(s);
   sim_dt_from_limits(s);
+  rest_residual(&s->fluid, &s->rest);
 }
 
 /* Settling stage (time.settle): the case runs with its velocities damped,

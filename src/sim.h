@@ -91,6 +91,14 @@ struct sim {
   int64_t settle_steps;     /* steps of the settling stage before t = 0 */
   uint64_t settle_clamps;   /* wall clamps during the settling stage */
   double settle_time;       /* how long the settling stage ran [s] */
+  /* The liquid's acceleration where its settling stage left it at rest
+   * (sim_restart_at_rest): ~0 at its discrete equilibrium; what it is, is
+   * what the liquid does from t = 0 on. Not known after a restart. */
+  struct sim_rest {
+    int known;
+    double rms, max;        /* rms and largest |a| over the liquid [m/s^2] */
+    int64_t max_id;         /* the particle of the largest */
+  } rest;
   /* grains (sim_grains.c) */
   struct part_solid solid;
   struct dem dem;
@@ -192,7 +200,8 @@ int sim_settle_poll(const struct sim *s, const char *stage, double t, double dur
  * have passed since s->settle.t0; `stage` names the stage in the error (sim.c). */
 int sim_damped_steps(struct sim *s, double duration, double tau, const char *stage, struct core_err *err);
 /* The liquid at rest where it is (v = w = 0, its densities as they are),
- * time, steps and clamp count back to 0, forces and dt evaluated (sim.c). */
+ * time, steps and clamp count back to 0, forces and dt evaluated, and the
+ * residual accelerations of that state in s->rest (sim.c). */
 void sim_restart_at_rest(struct sim *s);
 /* Forces and extremes of the current state (sim.c). */
 void sim_evaluate(struct sim *s);

@@ -355,6 +355,30 @@ static void log_meshes(struct run_out *o, const struct geom *g) {
   }
 }
 
+/* The liquid's residual acceleration where its own settling stage left it
+ * at rest (time.settle, or time.settle_liquid with grains). A settled liquid
+ * that is far from its equilibrium starts to flow at t = 0 however still it
+ * was: a cylindrical tank of cases/hydrostatic.yaml's water
+ * (5520 particles) settled for 0.3 s had an rms residual of 35 % of g and
+ * ran a convection roll of 0.06 m/s by 0.3 s; settled for 1 s, 7 % and a
+ * peak of 0.025 m/s; the box tank 0.8 % (docs/physics-notes.md). 5 % of g
+ * lies between. */
+#define REST_WARN_FRACTION 0.05
+static void log_rest(const struct sim *s, struct run_out *o) {
+  const struct config_time *tc = &s->cfg->time;
+  const double g = sqrt(vec3_dot(s->cfg->gravity, s->cfg->gravity));
+  const int settled = s->coupled ? tc->settle_liquid > 0.0 : tc->settle > 0.0;
+  if (!settled) return; /* the liquid was filled at t = 0 (around settled grains): no stage of its own */
+  char share[64] = "";
+  if (g > 0.0) snprintf(share, sizeof share, " (%.2g %% of g)", 100.0 * s->rest.rms / g);
+  run_log(o, "liquid at t = 0: residual acceleration rms %.3g m/s^2%s, largest %.3g m/s^2 (particle %lld)",
+          s->rest.rms, share, s->rest.max, (long long)s->rest.max_id);
+  if (g > 0.0 && s->rest.rms > REST_WARN_FRACTION * g)
+    run_log(o, "warning: the liquid had not found its equilibrium by the end of its settling stage (rms residual "
+            "%.0f %% of g, more than %.0f %%): it will flow from t = 0 on; a longer %s lets it settle",
+            100.0 * s->rest.rms / g, 100.0 * REST_WARN_FRACTION, s->coupled ? "time.settle_liquid" : "time.settle");
+}
+
 static void log_header(const struct sim *s, struct run_out *o) {
   const struct config_case *cfg = s->cfg;
   run_log(o, "demsph %s (git %s, %s build; %s), %d threads", DEMSPH_VERSION, DEMSPH_GIT_HASH, DEMSPH_BUILD_TYPE,
@@ -398,6 +422,12 @@ static void log_header(const struct sim *s, struct run_out *o) {
   if (cfg->time.settle > 0.0)
     run_log(o, "settled for %g s (of at most %g) before t = 0: %lld steps, %llu wall clamps", s->settle_time,
             cfg->time.settle, (long long)s->settle_steps, (unsigned long long)s->settle_clamps);
+  if (s->has_fluid && s->rest.known) log_rest(s, o);
+  /* measured: the resting tank of cases/hydrostatic.yaml goes unstable below
+   * δ ≈ 0.08 (0.1–0.2 m/s within 0.2 s at 0.05; docs/physics-notes.md) */
+  if (s->has_fluid && !s->sph.summation && cfg->fluid.delta < 0.1)
+    run_log(o, "warning: fluid.delta = %g is below 0.1: with continuity density the wall layers of a liquid at rest "
+            "were measured to go unstable below about 0.08 (docs/physics-notes.md)", cfg->fluid.delta);
   if (s->has_fluid)
     run_log(o, "gamma: residual grid %zu nodes%s, built in %.2f s", s->gamma.n_residual_nodes,
             s->gamma.corner ? " (box template)" : "", s->gamma.build_seconds);

@@ -117,6 +117,36 @@ Test(cli, settling_stage_shows_its_progress) {
   remove_tree(dir);
 }
 
+/* After a settling stage run.log says how far the liquid still is from its
+ * equilibrium, and warns when that is more than 5 % of g: a cylindrical tank
+ * settled for 0.05 s is at 72 % (its lattice cut by the curved wall), a box
+ * tank settled for its 0.3 s at 0.9 % (measured; the reference is the
+ * liquid at rest, a = 0). */
+static void settled_report(const char *case_and_sets, const char *dir, char *out, size_t len) {
+  char cmd[1024], log[256];
+  snprintf(cmd, sizeof cmd, DEMSPH_BINARY " run %s -o %s/run", case_and_sets, dir);
+  cr_assert_eq(run_cmd(cmd, out, len), 0, "%s", out);
+  snprintf(log, sizeof log, "%s/run/run.log", dir);
+  char *text = slurp(log, NULL);
+  cr_assert_not_null(text, "%s", log);
+  cr_assert(strstr(text, "liquid at t = 0: residual acceleration rms ") != NULL, "%s", text);
+  snprintf(out, len, "%s", text);
+  free(text);
+}
+
+Test(cli, settled_liquid_reports_its_residual_and_warns_when_not_at_rest) {
+  char dir[64], out[1 << 15];
+  tmpdir(dir, sizeof dir);
+  settled_report(SRC "/tests/cases/cylinder_tank.yaml", dir, out, sizeof out);
+  cr_assert(strstr(out, "warning: the liquid had not found its equilibrium") != NULL, "%s", out);
+  cr_assert(strstr(out, "a longer time.settle lets it settle") != NULL, "%s", out);
+  remove_tree(dir);
+  tmpdir(dir, sizeof dir);
+  settled_report(SRC "/cases/hydrostatic.yaml --set fluid.dx=0.01 --set time.end=0.001", dir, out, sizeof out);
+  cr_assert(strstr(out, "warning:") == NULL, "%s", out);
+  remove_tree(dir);
+}
+
 /* A meshed tank: check names the mesh, its grid, and the build or the cache
  * (a second check reads the cache the first one wrote, or found). */
 Test(cli, check_prints_each_mesh) {
