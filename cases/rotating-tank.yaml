@@ -73,7 +73,7 @@ time:
   end: 8.0
   settle: 1.0
   settle_speed: 0.005
-  settle_liquid: 0.2
+  settle_liquid: 0.5         # s: 0.2 left the liquid 7.9 % of g from rest (run.log), 0.5 3.7 %
 
 output:
   interval: 0.1
