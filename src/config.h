@@ -175,6 +175,9 @@ struct config_time {
   double settle_liquid;  /* liquid and grains: after the grains settled, the liquid settles this long
                             [s] around the grains held at rest, damped with settle_damping
                             (0 = settle_liquid/10); 0 = none (default) */
+  double settle_residual; /* liquid: its settling stage (settle, settle_liquid) ends early once the
+                             rms residual acceleration of the liquid is below this fraction of |g|;
+                             0 = run the whole stage (default) */
 };
 
 struct config_output {

@@ -98,6 +98,7 @@ static const struct config_field time_rows[] = {
     NUM("settle_damping", T, settle_damping, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
     NUM("settle_speed", T, settle_speed, 0, 1e-3, BOUND_OPEN, 0, INF, BOUND_NONE),
     NUM("settle_liquid", T, settle_liquid, 0, 0, BOUND_CLOSED, 0, INF, BOUND_NONE),
+    NUM("settle_residual", T, settle_residual, 0, 0, BOUND_CLOSED, 0, 1, BOUND_OPEN),
 };
 #undef T
 

@@ -243,9 +243,13 @@ static void print_check_coupling(const struct sim *s) {
          "dt = %.3g s (contact), %.0f sub-steps per liquid step\n",
          s->dt, sim_dt_limit_name(s->dt_limit), s->dt_limits[SIM_DT_CFL], s->dt_limits[SIM_DT_FORCE],
          s->dt_limits[SIM_DT_VISCOUS], s->dt_limits[SIM_DT_DRAG], s->dem_dt, ceil(s->dt / s->dem_dt * (1.0 - 1e-12)));
-  if (c->time.settle_liquid > 0.0)
-    printf("settling      then the liquid %g s around the grains held still (velocities damped, tau = %g s)\n",
-           c->time.settle_liquid, c->time.settle_damping > 0 ? c->time.settle_damping : 0.1 * c->time.settle_liquid);
+  if (c->time.settle_liquid > 0.0) {
+    printf("settling      then the liquid %s%g s around the grains held still (velocities damped, tau = %g s",
+           c->time.settle_residual > 0 ? "up to " : "", c->time.settle_liquid,
+           c->time.settle_damping > 0 ? c->time.settle_damping : 0.1 * c->time.settle_liquid);
+    if (c->time.settle_residual > 0) printf("; until the rms residual acceleration is below %g g", c->time.settle_residual);
+    printf(")\n");
+  }
 }
 
 /* One line per mesh of g: its size, its grid, and whether the grid was
@@ -335,9 +339,12 @@ static void print_check_fluid(const struct sim *s) {
     printf("time step     dt = %.3g s set by %s (cfl %.3g, force %.3g, viscous %.3g)\n", s->dt,
          sim_dt_limit_name(s->dt_limit), s->dt_limits[SIM_DT_CFL], s->dt_limits[SIM_DT_FORCE],
          s->dt_limits[SIM_DT_VISCOUS]);
-  if (c->time.settle > 0.0 && !s->coupled)
-    printf("settling      %g s before t = 0, velocities damped with tau = %g s\n", c->time.settle,
-           c->time.settle_damping > 0 ? c->time.settle_damping : 0.1 * c->time.settle);
+  if (c->time.settle > 0.0 && !s->coupled) {
+    printf("settling      %s%g s before t = 0, velocities damped with tau = %g s", c->time.settle_residual > 0 ? "up to " : "",
+           c->time.settle, c->time.settle_damping > 0 ? c->time.settle_damping : 0.1 * c->time.settle);
+    if (c->time.settle_residual > 0) printf(", until the rms residual acceleration is below %g g", c->time.settle_residual);
+    printf("\n");
+  }
   printf("gamma grid    %zu residual nodes%s, built in %.2f s\n", s->gamma.n_residual_nodes,
          s->gamma.corner ? " (box template: one corner's grid)" : "", s->gamma.build_seconds);
 }

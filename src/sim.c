@@ -238,10 +238,18 @@ int sim_settle_poll(const struct sim *s, const char *stage, double t, double dur
                    s->cfg->path, stage, (long long)s->step, t, path);
 }
 
+static void rest_residual(const struct part_fluid *p, struct sim_rest *r);
+
 int sim_damped_steps(struct sim *s, double duration, double tau, const char *stage, struct core_err *err) {
   struct part_fluid *p = &s->fluid;
   struct sim_failure fail;
   const double t0 = s->settle.t0;
+  /* time.settle_residual: the stage may end early, as soon as the liquid's
+   * rms acceleration (its distance from equilibrium, without the damping) is
+   * below that share of |g|; the test needs only the current state, so a
+   * resumed stage ends at the same step */
+  const double *g = s->cfg->gravity;
+  const double enough = s->cfg->time.settle_residual * sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
   while (s->t - t0 < duration * (1.0 - 1e-12)) {
     int rc = sim_settle_poll(s, stage, s->t - t0, duration, err);
     if (rc) return rc;
@@ -256,6 +264,11 @@ int sim_damped_steps(struct sim *s, double duration, double tau, const char *sta
       p->vx[a] *= damp;
       p->vy[a] *= damp;
       p->vz[a] *= damp;
+    }
+    if (enough > 0.0) {
+      struct sim_rest r;
+      rest_residual(p, &r);
+      if (r.known && r.rms < enough) break;
     }
   }
   return CORE_OK;
@@ -323,6 +336,7 @@ static int settle_stages(struct sim *s, struct core_err *err) {
   s->settle.resumed = 0;
   int rc = sim_damped_steps(s, tc->settle, tau, "time.settle: the settling stage", err);
   if (rc) return rc;
+  s->settle_time = s->t - s->settle.t0; /* shorter than time.settle if time.settle_residual ended it */
   s->settle_steps = s->step;
   s->settle_clamps = s->wall_clamps;
   sim_restart_at_rest(s);
@@ -335,6 +349,19 @@ static int check_supported(const struct config_case *cfg, struct core_err *err) 
   if (!cfg->fluid.present && !cfg->grains.present)
     return core_fail(err, CORE_ERR_INPUT, "%s: the case has neither `fluid:` nor `grains:`; nothing to simulate",
                      cfg->path);
+  if (cfg->time.settle_residual > 0.0) {
+    const double *g = cfg->gravity;
+    const int liquid_stage = cfg->fluid.present && (cfg->grains.present ? cfg->time.settle_liquid > 0.0
+                                                                           : cfg->time.settle > 0.0);
+    if (!(g[0] != 0.0 || g[1] != 0.0 || g[2] != 0.0))
+      return core_fail(err, CORE_ERR_INPUT, "%s: time.settle_residual: a share of |g|, but the case has no gravity",
+                       cfg->path);
+    if (!liquid_stage)
+      return core_fail(err, CORE_ERR_INPUT,
+                       "%s: time.settle_residual: ends the liquid's settling stage early, but the case has none "
+                       "(time.settle for liquid alone, time.settle_liquid with grains)",
+                       cfg->path);
+  }
   if (cfg->coupling.present && !(cfg->fluid.present && cfg->grains.present))
     return core_fail(err, CORE_ERR_INPUT, "%s: coupling: needs both `fluid:` and `grains:` in the case", cfg->path);
   if (cfg->fluid.present) {

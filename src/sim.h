@@ -117,6 +117,7 @@ struct sim {
   int grains_held;            /* 1: the grains do not move (the liquid's settling stage) */
   double dt_last;             /* the step just taken [s] (0 before the first): the grains' end-of-step kick */
   int64_t settle_liquid_steps;/* steps of the liquid's settling stage */
+  double settle_liquid_time;  /* how long it ran [s] (0 after a restart: not in the checkpoint) */
   int settling;               /* 1 in the settling stages: the walls stand still */
   /* set by the caller after sim_setup (NULL: never): nonzero stops the
    * settling stages (CORE_STOPPED), as a signal handler's flag does */

@@ -201,6 +201,7 @@ int sim_couple_settle(struct sim *s, struct core_err *err) {
     s->grains_held = 0;
     if (rc) return rc;
     s->settle_liquid_steps = s->step - st->steps0;
+    s->settle_liquid_time = s->t - st->t0;
     s->settle_clamps = s->wall_clamps - (uint64_t)st->clamps0;
   }
   sim_restart_at_rest(s);

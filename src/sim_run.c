@@ -373,10 +373,16 @@ static void log_rest(const struct sim *s, struct run_out *o) {
   if (g > 0.0) snprintf(share, sizeof share, " (%.2g %% of g)", 100.0 * s->rest.rms / g);
   run_log(o, "liquid at t = 0: residual acceleration rms %.3g m/s^2%s, largest %.3g m/s^2 (particle %lld)",
           s->rest.rms, share, s->rest.max, (long long)s->rest.max_id);
+  /* time.settle_residual tests the running residual, damped velocities and all; at rest it
+   * reads some 10–15 % higher (measured) */
+  const double ran = s->coupled ? s->settle_liquid_time : s->settle_time;
+  const double most = s->coupled ? tc->settle_liquid : tc->settle;
+  const int ended_early = tc->settle_residual > 0.0 && ran > 0.0 && ran < most * (1.0 - 1e-9);
   if (g > 0.0 && s->rest.rms > REST_WARN_FRACTION * g)
     run_log(o, "warning: the liquid had not found its equilibrium by the end of its settling stage (rms residual "
-            "%.0f %% of g, more than %.0f %%): it will flow from t = 0 on; a longer %s lets it settle",
-            100.0 * s->rest.rms / g, 100.0 * REST_WARN_FRACTION, s->coupled ? "time.settle_liquid" : "time.settle");
+            "%.0f %% of g, more than %.0f %%): it will flow from t = 0 on; %s lets it settle",
+            100.0 * s->rest.rms / g, 100.0 * REST_WARN_FRACTION,
+            ended_early ? "a smaller time.settle_residual" : s->coupled ? "a longer time.settle_liquid" : "a longer time.settle");
 }
 
 static void log_header(const struct sim *s, struct run_out *o) {
@@ -417,8 +423,9 @@ static void log_header(const struct sim *s, struct run_out *o) {
             couple_drag_name(s->couple.par.drag), s->couple.par.kern.h, s->couple.par.eps_min, s->gamma_v.offset,
             s->dt_limits[SIM_DT_DRAG], s->couple.ext.max_grain_rate, s->couple.ext.min_eps);
   if (s->coupled && cfg->time.settle_liquid > 0.0)
-    run_log(o, "the liquid settled %g s around the grains held still: %lld steps, %llu wall clamps",
-            cfg->time.settle_liquid, (long long)s->settle_liquid_steps, (unsigned long long)s->settle_clamps);
+    run_log(o, "the liquid settled %g s (of at most %g) around the grains held still: %lld steps, %llu wall clamps",
+            s->settle_liquid_time > 0.0 ? s->settle_liquid_time : cfg->time.settle_liquid, cfg->time.settle_liquid,
+            (long long)s->settle_liquid_steps, (unsigned long long)s->settle_clamps);
   if (cfg->time.settle > 0.0)
     run_log(o, "settled for %g s (of at most %g) before t = 0: %lld steps, %llu wall clamps", s->settle_time,
             cfg->time.settle, (long long)s->settle_steps, (unsigned long long)s->settle_clamps);

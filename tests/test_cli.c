@@ -147,6 +147,45 @@ Test(cli, settled_liquid_reports_its_residual_and_warns_when_not_at_rest) {
   remove_tree(dir);
 }
 
+/* time.settle_residual ends the stage once the liquid's rms acceleration is
+ * below that share of g: the cylindrical tank (Δx = 1 cm) allowed 2 s with
+ * τ = 0.03 s and a share of 3 % ended it after 1.16 s (measured), at rest at
+ * 3.3 % of g, below the 5 % of the warning. */
+Test(cli, settle_residual_ends_the_liquid_stage_early) {
+  char dir[64], out[1 << 15];
+  tmpdir(dir, sizeof dir);
+  settled_report(SRC "/tests/cases/cylinder_tank.yaml --set time.settle=2 --set time.settle_damping=0.03"
+                     " --set time.settle_residual=0.03",
+                 dir, out, sizeof out);
+  const char *line = strstr(out, "settled for ");
+  cr_assert_not_null(line, "%s", out);
+  double ran = 0.0, most = 0.0;
+  cr_assert_eq(sscanf(line, "settled for %lf s (of at most %lf)", &ran, &most), 2, "%s", line);
+  cr_expect_eq(most, 2.0);
+  cr_expect(ran > 0.05 && ran < 2.0, "the stage must end early: %g s of %g", ran, most);
+  cr_expect(strstr(out, "warning:") == NULL, "%s", out);
+  remove_tree(dir);
+}
+
+/* The key without gravity, or without a liquid settling stage to end, is
+ * refused before anything is written (exit status 2, the key named). */
+Test(cli, settle_residual_needs_gravity_and_a_liquid_stage) {
+  const char *sets[] = {"/cases/hydrostatic.yaml --set gravity=[0,0,0] --set fluid.sound_speed=14",
+                        "/cases/dambreak-water.yaml"};
+  for (int k = 0; k < 2; k++) {
+    char dir[64], out[4096], cmd[1024];
+    tmpdir(dir, sizeof dir);
+    snprintf(cmd, sizeof cmd, DEMSPH_BINARY " run " SRC "%s --set time.settle_residual=0.02 -o %s/run", sets[k], dir);
+    cr_assert_eq(run_cmd(cmd, out, sizeof out), 2, "%s: %s", cmd, out);
+    cr_assert(strstr(out, "time.settle_residual: ") != NULL, "%s", out);
+    cr_assert(strstr(out, k ? "has none" : "no gravity") != NULL, "%s", out);
+    char sub[128];
+    snprintf(sub, sizeof sub, "%s/run", dir);
+    cr_assert(!exists(sub), "a refused case must not create its output directory");
+    remove_tree(dir);
+  }
+}
+
 /* A meshed tank: check names the mesh, its grid, and the build or the cache
  * (a second check reads the cache the first one wrote, or found). */
 Test(cli, check_prints_each_mesh) {

@@ -564,7 +564,8 @@ Test(config_set, unknown_key) {
   const char *sets[] = {"time.ned=3"};
   expect_error_sets(GOOD("minimal.yaml"), sets, 1,
                     "--set time.ned=3: unknown key (expected one of: end, cfl, force_factor, "
-                    "viscous_factor, dt_max, dt_min, max_steps, settle, settle_damping, settle_speed, settle_liquid)");
+                    "viscous_factor, dt_max, dt_min, max_steps, settle, settle_damping, settle_speed, settle_liquid, "
+                    "settle_residual)");
 }
 
 Test(config_set, broken_value) {
