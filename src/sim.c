@@ -276,7 +276,9 @@ int sim_damped_steps(struct sim *s, double duration, double tau, const char *sta
 
 /* How far the liquid at rest is from its equilibrium: its accelerations
  * (gravity and the grains' pair reactions included), rms and largest.
- * Serial: once per run. */
+ * Serial, in store order, so the same bits for any thread count: after the
+ * settling stage, and after each of its steps with time.settle_residual
+ * (a pass over the store, small beside the step's force sweep). */
 static void rest_residual(const struct part_fluid *p, struct sim_rest *r) {
   double sum = 0.0, max2 = -1.0;
   r->max_id = -1;
