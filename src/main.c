@@ -230,6 +230,12 @@ static void print_check_motions(const struct config_case *c) {
 
 static void print_check_grains(const struct sim *s);
 
+/* The liquid stage's early end (time.settle_residual), if any, after sep. */
+static void print_settle_until(const struct config_case *c, const char *sep) {
+  if (c->time.settle_residual > 0)
+    printf("%suntil the rms residual acceleration is below %g g", sep, c->time.settle_residual);
+}
+
 static void print_check_coupling(const struct sim *s) {
   const struct config_case *c = s->cfg;
   const struct couple *cp = &s->couple;
@@ -247,7 +253,7 @@ static void print_check_coupling(const struct sim *s) {
     printf("settling      then the liquid %s%g s around the grains held still (velocities damped, tau = %g s",
            c->time.settle_residual > 0 ? "up to " : "", c->time.settle_liquid,
            c->time.settle_damping > 0 ? c->time.settle_damping : 0.1 * c->time.settle_liquid);
-    if (c->time.settle_residual > 0) printf("; until the rms residual acceleration is below %g g", c->time.settle_residual);
+    print_settle_until(c, "; ");
     printf(")\n");
   }
 }
@@ -342,7 +348,7 @@ static void print_check_fluid(const struct sim *s) {
   if (c->time.settle > 0.0 && !s->coupled) {
     printf("settling      %s%g s before t = 0, velocities damped with tau = %g s", c->time.settle_residual > 0 ? "up to " : "",
            c->time.settle, c->time.settle_damping > 0 ? c->time.settle_damping : 0.1 * c->time.settle);
-    if (c->time.settle_residual > 0) printf(", until the rms residual acceleration is below %g g", c->time.settle_residual);
+    print_settle_until(c, ", ");
     printf("\n");
   }
   printf("gamma grid    %zu residual nodes%s, built in %.2f s\n", s->gamma.n_residual_nodes,

@@ -240,6 +240,11 @@ int sim_settle_poll(const struct sim *s, const char *stage, double t, double dur
 
 static void rest_residual(const struct part_fluid *p, struct sim_rest *r);
 
+int sim_liquid_settles(const struct config_case *cfg) {
+  if (!cfg->fluid.present) return 0;
+  return cfg->grains.present ? cfg->time.settle_liquid > 0.0 : cfg->time.settle > 0.0;
+}
+
 int sim_damped_steps(struct sim *s, double duration, double tau, const char *stage, struct core_err *err) {
   struct part_fluid *p = &s->fluid;
   struct sim_failure fail;
@@ -248,8 +253,7 @@ int sim_damped_steps(struct sim *s, double duration, double tau, const char *sta
    * rms acceleration (its distance from equilibrium, without the damping) is
    * below that share of |g|; the test needs only the current state, so a
    * resumed stage ends at the same step */
-  const double *g = s->cfg->gravity;
-  const double enough = s->cfg->time.settle_residual * sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  const double enough = s->cfg->time.settle_residual * vec3_norm(s->cfg->gravity);
   while (s->t - t0 < duration * (1.0 - 1e-12)) {
     int rc = sim_settle_poll(s, stage, s->t - t0, duration, err);
     if (rc) return rc;
@@ -352,13 +356,10 @@ static int check_supported(const struct config_case *cfg, struct core_err *err) 
     return core_fail(err, CORE_ERR_INPUT, "%s: the case has neither `fluid:` nor `grains:`; nothing to simulate",
                      cfg->path);
   if (cfg->time.settle_residual > 0.0) {
-    const double *g = cfg->gravity;
-    const int liquid_stage = cfg->fluid.present && (cfg->grains.present ? cfg->time.settle_liquid > 0.0
-                                                                           : cfg->time.settle > 0.0);
-    if (!(g[0] != 0.0 || g[1] != 0.0 || g[2] != 0.0))
+    if (!(vec3_norm(cfg->gravity) > 0.0))
       return core_fail(err, CORE_ERR_INPUT, "%s: time.settle_residual: a share of |g|, but the case has no gravity",
                        cfg->path);
-    if (!liquid_stage)
+    if (!sim_liquid_settles(cfg))
       return core_fail(err, CORE_ERR_INPUT,
                        "%s: time.settle_residual: ends the liquid's settling stage early, but the case has none "
                        "(time.settle for liquid alone, time.settle_liquid with grains)",

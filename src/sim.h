@@ -197,6 +197,10 @@ int sim_couple_settle(struct sim *s, struct core_err *err);
  * the progress (s->settle_progress) and returns CORE_STOPPED with a message
  * naming `stage` if *s->stop is set, else CORE_OK (sim.c). */
 int sim_settle_poll(const struct sim *s, const char *stage, double t, double duration, struct core_err *err);
+/* Whether the case's liquid has a settling stage of its own: time.settle for
+ * liquid alone, time.settle_liquid with grains (where time.settle is the
+ * grains' stage). */
+int sim_liquid_settles(const struct config_case *cfg);
 /* Damped liquid steps (v ← v/(1 + dt/τ) after each) until `duration` seconds
  * have passed since s->settle.t0; `stage` names the stage in the error (sim.c). */
 int sim_damped_steps(struct sim *s, double duration, double tau, const char *stage, struct core_err *err);

@@ -366,9 +366,8 @@ static void log_meshes(struct run_out *o, const struct geom *g) {
 #define REST_WARN_FRACTION 0.05
 static void log_rest(const struct sim *s, struct run_out *o) {
   const struct config_time *tc = &s->cfg->time;
-  const double g = sqrt(vec3_dot(s->cfg->gravity, s->cfg->gravity));
-  const int settled = s->coupled ? tc->settle_liquid > 0.0 : tc->settle > 0.0;
-  if (!settled) return; /* the liquid was filled at t = 0 (around settled grains): no stage of its own */
+  const double g = vec3_norm(s->cfg->gravity);
+  if (!sim_liquid_settles(s->cfg)) return; /* the liquid was filled at t = 0 (around settled grains): no stage of its own */
   char share[64] = "";
   if (g > 0.0) snprintf(share, sizeof share, " (%.2g %% of g)", 100.0 * s->rest.rms / g);
   run_log(o, "liquid at t = 0: residual acceleration rms %.3g m/s^2%s, largest %.3g m/s^2 (particle %lld)",
