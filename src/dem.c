@@ -200,9 +200,8 @@ void dem_free(struct dem *d) {
     free(w->pair_touch);
     free(w->pair_res);
     free(w->pair_roll);
-    free(w->face_touch);
-    free(w->face_res);
-    free(w->face_roll);
+    free(w->cross_start);
+    free(w->cross_pair);
     free(w->face_slot);
     free(w->face_planar);
     free(w->wall_invariant);
@@ -235,13 +234,12 @@ size_t dem_bytes(const struct dem *d) {
   const size_t nw = (size_t)(d->par.n_wall > 0 ? d->par.n_wall : 1);
   size_t b = sizeof *d + sizeof *w;
   const size_t nroll = w->rolling ? DEM_ROLL : 0;
-  b += w->owned_cap * (3 * sizeof(uint32_t) + 3 * sizeof(double) + sizeof(uint16_t)); /* list_start, face_start,
-                                                          pair_start, x_ref, y_ref, z_ref, occ */
-  b += d->list_cap * 3 * sizeof(uint32_t);                         /* list_j, list_rev, list_pair */
+  b += w->owned_cap * (4 * sizeof(uint32_t) + 3 * sizeof(double) + sizeof(uint16_t)); /* list_start, face_start,
+                                                          pair_start, cross_start, x_ref, y_ref, z_ref, occ */
+  b += d->list_cap * 4 * sizeof(uint32_t);                         /* list_j, list_rev, list_pair, cross_pair */
   b += w->pair_cap * (sizeof(uint32_t) + 2 + (DEM_RES + nroll) * sizeof(double)); /* pair_j, list_slot, pair_touch,
                                                                               pair_res, pair_roll */
-  b += d->face_cap * (sizeof(struct geom_contact) + 2 + (DEM_RES + nroll) * sizeof(double)); /* face, face_slot,
-                                                                      face_touch, face_res, face_roll */
+  b += d->face_cap * (sizeof(struct geom_contact) + 1);            /* face, face_slot */
   b += w->ghost_cap * (sizeof(uint32_t) + 3 * sizeof(double));     /* ghost_owner, ghost_shift */
   b += 6 * nw * sizeof(double);                                    /* wall_force, wall_torque */
   b += nbr_grid_bytes(&w->grid) + w->grid.n_cell * sizeof(uint32_t);
@@ -365,8 +363,10 @@ struct batch {
   int object[DEM_BATCH];    /* wall object, -1: a grain */
   uint8_t *cache[DEM_BATCH];/* the pair's or face entry's slot cache */
   uint32_t idx[DEM_BATCH];  /* the pair (grains) or face entry (walls): where its results go */
+  int local[DEM_BATCH];     /* the partner's place in the block (it takes its share in batch_store), -1: none */
   /* per grain of the batch */
   const void *work;         /* the solver's work (slot occupancy) */
+  size_t block0;            /* the block's first grain */
   size_t grain0, n_grain;
   int first[DEM_BLOCK + 1]; /* contacts of grain grain0 + g: [first[g], first[g + 1]) */
   int touch[DEM_BLOCK];     /* touching contacts (may exceed those kept: a fault) */
@@ -436,7 +436,7 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
     __builtin_prefetch(s->slot_sy + ia * K);
     __builtin_prefetch(s->slot_sz + ia * K);
     for (uint32_t p = w->pair_start[ia]; p < w->pair_start[ia + 1]; p++) { /* both lines of the record, */
-      const size_t j = pj[p];
+      const size_t j = pj[p] & ~DEM_PAIR_LOCAL;
       __builtin_prefetch(rec + DEM_REC * j);
       __builtin_prefetch(rec + DEM_REC * j + 8);
       __builtin_prefetch(s->mass + j); /* and what the batch reads of the partner beside it */
@@ -455,7 +455,7 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
     const uint32_t k1c = k1 - k0c > DEM_HIT_MAX ? k0c + DEM_HIT_MAX : k1;
     int nh = 0;
     for (uint32_t k = k0c; k < k1c; k++) {
-      const uint32_t j = pj[k];
+      const uint32_t j = pj[k] & ~DEM_PAIR_LOCAL;
       const double *restrict rj_ = rec + DEM_REC * (size_t)j;
       double dx = xi - rj_[0], dy = yi - rj_[1], dz = zi - rj_[2];
       if (j >= nl) { /* a ghost: its record holds the owner's position, the image is shifted */
@@ -474,7 +474,7 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
       nh += t;
     }
     for (int h = 0; h < nh; h++) {
-      const uint32_t k = hit[h], j = pj[k];
+      const uint32_t k = hit[h], j = pj[k] & ~DEM_PAIR_LOCAL;
       if (++touch > DEM_GRAIN_MAX) { /* counted only: a fault (and no result for the partner) */
         ptouch[k] = 0;
         continue;
@@ -517,6 +517,7 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
       batch_spring(b, c, s, i, s->id[j], &w->list_slot[k], rolling);
       b->object[c] = -1;
       b->idx[c] = k;
+      b->local[c] = pj[k] & DEM_PAIR_LOCAL ? (int)(j - b->block0) : -1;
       c++;
     }
   }
@@ -526,10 +527,8 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
     const double dxr = xi - d->x_ref[i], dyr = yi - d->y_ref[i], dzr = zi - d->z_ref[i];
     int n_now = -1;
     struct geom_contact now[DEM_MAX_FACES];
-    uint8_t *restrict ftouch = w->face_touch;
     for (uint32_t k = f0; k < f1; k++) {
       const struct geom_contact *fc = &d->face[k];
-      ftouch[k] = 0;
       double dist, nn[3];
       if (w->face_planar[fc->face]) {
         dist = fc->dist + (fc->n[0] * dxr + fc->n[1] * dyr + fc->n[2] * dzr);
@@ -553,7 +552,6 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
       const double delta = ri - dist;
       if (!(delta > 0.0)) continue;
       if (++touch > DEM_GRAIN_MAX) continue;
-      ftouch[k] = 1;
       /* the wall's velocity and spin at the contact point (zero for static walls) */
       double vw[3] = {0.0, 0.0, 0.0}, ow[3] = {0.0, 0.0, 0.0};
       if (geom_motion_moving(walls, fc->object)) {
@@ -598,6 +596,7 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
       batch_spring(b, c, s, i, part_solid_wall_partner(fc->face), &w->face_slot[k], rolling);
       b->object[c] = fc->object;
       b->idx[c] = k;
+      b->local[c] = -1;
       c++;
     }
   }
@@ -687,41 +686,65 @@ DEM_INLINE void batch_eval(struct batch *restrict b, double dt, const enum dem_m
   }
 }
 
-/* After the evaluation, per grain of the batch: the results per pair / face
- * entry (for the sums of the second pass), the slots, the block's energy,
- * overlap and wall sums. */
+/* After the evaluation, per grain of the batch: its sums (acc, nct: the
+ * block's, indexed from its first grain), the partner's share where the
+ * partner is a grain of the block, the results of the other pairs (for the
+ * partner's second pass), the slots, the block's energy, overlap and wall
+ * sums. The torque of a contact is troll − r_i n × F_t on the evaluator and
+ * −troll − r_j n × F_t on the partner. */
 DEM_INLINE void batch_store(struct dem *d, struct part_solid *s, const struct batch *b, struct dem_block *B,
-                            double *bw, const int rolling) {
+                            double *bw, double (*restrict acc)[6], int *restrict nct, const int rolling) {
   const size_t K = PART_SOLID_SLOTS;
   struct dem_work *w = d->work;
   uint16_t *restrict occ = w->occ;
-  double *restrict pres = w->pair_res, *restrict fres = w->face_res;
-  double *restrict proll = w->pair_roll, *restrict froll = w->face_roll;
+  double *restrict pres = w->pair_res, *restrict proll = w->pair_roll;
   for (size_t g = 0; g < b->n_grain; g++) {
-    const size_t i = b->grain0 + g;
+    const size_t i = b->grain0 + g, gi = i - b->block0;
     const double *r = w->rec + DEM_REC * i; /* in cache: the gather read it */
-    const double xi = r[0], yi = r[1], zi = r[2];
+    const double xi = r[0], yi = r[1], zi = r[2], ri = r[3];
     int64_t *restrict sw = s->slot_with + i * K;
     double *restrict ssx = s->slot_sx + i * K, *restrict ssy = s->slot_sy + i * K, *restrict ssz = s->slot_sz + i * K;
     double *restrict srx = s->slot_rx + i * K, *restrict sry = s->slot_ry + i * K, *restrict srz = s->slot_rz + i * K;
     double energy = 0.0, maxov = 0.0;
+    double fx = acc[gi][0], fy = acc[gi][1], fz = acc[gi][2], tx = acc[gi][3], ty = acc[gi][4], tz = acc[gi][5];
     unsigned seen = 0;
     const int c0 = b->first[g], c1 = b->first[g + 1];
     for (int c = c0; c < c1; c++) {
       const int o = b->object[c];
-      const size_t q = b->idx[c];
-      double *restrict res = (o < 0 ? pres : fres) + DEM_RES * q;
-      res[0] = b->fx[c];
-      res[1] = b->fy[c];
-      res[2] = b->fz[c];
-      res[3] = b->tnx[c];
-      res[4] = b->tny[c];
-      res[5] = b->tnz[c];
-      if (rolling) {
-        double *restrict rr = (o < 0 ? proll : froll) + DEM_ROLL * q;
-        rr[0] = b->trx[c];
-        rr[1] = b->try_[c];
-        rr[2] = b->trz[c];
+      const double trx = rolling ? b->trx[c] : 0.0, try_ = rolling ? b->try_[c] : 0.0,
+                   trz = rolling ? b->trz[c] : 0.0;
+      fx += b->fx[c];
+      fy += b->fy[c];
+      fz += b->fz[c];
+      tx += trx - ri * b->tnx[c];
+      ty += try_ - ri * b->tny[c];
+      tz += trz - ri * b->tnz[c];
+      const int lc = b->local[c];
+      if (lc >= 0) { /* the partner's share, exact negatives and the same n × F_t */
+        double *restrict a = acc[lc];
+        const double rj = b->rb[c];
+        a[0] -= b->fx[c];
+        a[1] -= b->fy[c];
+        a[2] -= b->fz[c];
+        a[3] += -trx - rj * b->tnx[c];
+        a[4] += -try_ - rj * b->tny[c];
+        a[5] += -trz - rj * b->tnz[c];
+        nct[lc]++;
+      } else if (o < 0) { /* for the partner's second pass */
+        const size_t q = b->idx[c];
+        double *restrict res = pres + DEM_RES * q;
+        res[0] = b->fx[c];
+        res[1] = b->fy[c];
+        res[2] = b->fz[c];
+        res[3] = b->tnx[c];
+        res[4] = b->tny[c];
+        res[5] = b->tnz[c];
+        if (rolling) {
+          double *restrict rr = proll + DEM_ROLL * q;
+          rr[0] = trx;
+          rr[1] = try_;
+          rr[2] = trz;
+        }
       }
       if (b->ov[c] > maxov) maxov = b->ov[c];
       const int sl = b->slot[c];
@@ -750,6 +773,13 @@ DEM_INLINE void batch_store(struct dem *d, struct part_solid *s, const struct ba
         wo[5] -= (px * b->fy[c] - py * b->fx[c]) + b->trz[c];
       }
     }
+    acc[gi][0] = fx;
+    acc[gi][1] = fy;
+    acc[gi][2] = fz;
+    acc[gi][3] = tx;
+    acc[gi][4] = ty;
+    acc[gi][5] = tz;
+    nct[gi] += c1 - c0;
     /* slots: clear those whose contact ended, then place the new ones */
     const int ntouch = b->touch[g];
     if (ntouch > (int)K) {
@@ -792,9 +822,15 @@ DEM_INLINE void batch_store(struct dem *d, struct part_solid *s, const struct ba
 }
 
 /* First pass over one block of owned grains: the contacts each grain
- * evaluates (its pairs with grains of higher id, and its walls), into the
- * per-pair / per-face results; `model` and `rolling` are compile-time
- * constants in each instance (forces_* below).
+ * evaluates (its pairs with grains of higher id, and its walls), summed into
+ * the grains of the block (gravity and the held force first, then each
+ * contact as it is evaluated: the evaluator's and, where the partner is a
+ * grain of the block, the partner's share), the results of the other pairs
+ * kept for their partner's second pass; `model` and `rolling` are
+ * compile-time constants in each instance (forces_* below). The blocks are
+ * fixed runs of DEM_BLOCK grains, so these sums do not depend on the thread
+ * count. Adding the partner's share here rather than in its second pass
+ * leaves that pass the pairs across blocks only (docs/performance.md).
  *
  * The evaluator forms the pair term relative to itself: separation x_i − x_j
  * (minus the ghost's shift), relative velocities v_i − v_j, its spring. The
@@ -808,6 +844,7 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
   const size_t nl = s->n_local;
   const size_t i0 = blk * DEM_BLOCK, i1 = i0 + DEM_BLOCK < nl ? i0 + DEM_BLOCK : nl;
   const int nw = d->par.n_wall;
+  const double gx = d->par.gravity[0], gy = d->par.gravity[1], gz = d->par.gravity[2];
   struct dem_block *B = &w->block[blk];
   double *bw = w->block_wall + blk * 6 * (size_t)(nw > 0 ? nw : 1);
   memset(bw, 0, 6 * (size_t)(nw > 0 ? nw : 1) * sizeof(double));
@@ -818,8 +855,20 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
   B->fault_kind = 0;
   B->fault_count = 0;
   B->n_touch = 0;
+  double acc[DEM_BLOCK][6];
+  int nct[DEM_BLOCK];
+  for (size_t i = i0; i < i1; i++) {
+    const size_t g = i - i0;
+    const double mi = s->mass[i];
+    acc[g][0] = mi * gx + s->hx[i];
+    acc[g][1] = mi * gy + s->hy[i];
+    acc[g][2] = mi * gz + s->hz[i];
+    acc[g][3] = acc[g][4] = acc[g][5] = 0.0;
+    nct[g] = 0;
+  }
   struct batch b;
   b.work = w;
+  b.block0 = i0;
   size_t i = i0;
   while (i < i1) {
     b.grain0 = i;
@@ -828,41 +877,47 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
     b.n_grain = i - b.grain0;
     b.first[b.n_grain] = b.n;
     batch_eval(&b, dt, model, rolling);
-    batch_store(d, s, &b, B, bw, rolling);
+    batch_store(d, s, &b, B, bw, acc, nct, rolling);
+  }
+  for (i = i0; i < i1; i++) {
+    const size_t g = i - i0;
+    s->fx[i] = acc[g][0];
+    s->fy[i] = acc[g][1];
+    s->fz[i] = acc[g][2];
+    s->tx[i] = acc[g][3];
+    s->ty[i] = acc[g][4];
+    s->tz[i] = acc[g][5];
+    s->n_contact[i] = nct[g];
   }
 }
 
 /* Second pass over one block (after the first over all blocks): each grain
- * sums gravity, the held force, its pairs' results in its list order (the
- * negatives where the partner evaluated) and its walls' in face order; the
- * torque of a pair is troll − r_i n × F_t (the partner's: −troll − r_i n × F_t).
- * kick > 0: also the second half kick v = v_{n+1/2} + kick f/m (from the
- * records). */
+ * adds the shares of its pairs that a grain of another block (or a ghost's
+ * owner) evaluated, in its list order: the negatives of the force and of the
+ * rolling torque, and −r_i n × F_t. kick > 0: also the second half kick
+ * v = v_{n+1/2} + kick f/m (from the records). */
 DEM_INLINE void sum_block(struct dem *d, struct part_solid *s, double kick, size_t blk, const int rolling) {
   const struct dem_work *w = d->work;
   const size_t nl = s->n_local;
   const size_t i0 = blk * DEM_BLOCK, i1 = i0 + DEM_BLOCK < nl ? i0 + DEM_BLOCK : nl;
   struct dem_block *B = &w->block[blk];
-  const double gx = d->par.gravity[0], gy = d->par.gravity[1], gz = d->par.gravity[2];
-  const uint32_t *restrict lp = w->list_pair;
-  const uint8_t *restrict ptouch = w->pair_touch, *restrict ftouch = w->face_touch;
-  const double *restrict pres = w->pair_res, *restrict fres = w->face_res;
-  const double *restrict proll = w->pair_roll, *restrict froll = w->face_roll;
+  const uint32_t *restrict cs = w->cross_start, *restrict cp = w->cross_pair;
+  const uint8_t *restrict ptouch = w->pair_touch;
+  const double *restrict pres = w->pair_res, *restrict proll = w->pair_roll;
   for (size_t i = i0; i < i1; i++) {
     if (i + 4 < i1) { /* fetch ahead: the results of a later grain's pairs */
       const size_t ia = i + 4;
-      for (uint32_t k = d->list_start[ia]; k < d->list_start[ia + 1]; k++) {
-        const size_t p = lp[k] & ~DEM_PAIR_NEG;
-        __builtin_prefetch(ptouch + p);
-        __builtin_prefetch(pres + DEM_RES * p);
+      for (uint32_t k = cs[ia]; k < cs[ia + 1]; k++) {
+        __builtin_prefetch(ptouch + cp[k]);
+        __builtin_prefetch(pres + DEM_RES * (size_t)cp[k]);
       }
     }
     const double *r = w->rec + DEM_REC * i;
     const double ri = r[3], mi = s->mass[i];
-    double fx = mi * gx + s->hx[i], fy = mi * gy + s->hy[i], fz = mi * gz + s->hz[i];
-    double tx = 0.0, ty = 0.0, tz = 0.0;
-    int ntouch = 0;
-    const uint32_t l0 = d->list_start[i], l1 = d->list_start[i + 1];
+    double fx = s->fx[i], fy = s->fy[i], fz = s->fz[i];
+    double tx = s->tx[i], ty = s->ty[i], tz = s->tz[i];
+    int ntouch = s->n_contact[i];
+    const uint32_t l0 = cs[i], l1 = cs[i + 1];
     for (uint32_t l0c = l0; l0c < l1; l0c += DEM_HIT_MAX) {
       /* the touching entries first, compacted without a branch on the
        * (unpredictable) flag; then their sums in list order */
@@ -870,47 +925,27 @@ DEM_INLINE void sum_block(struct dem *d, struct part_solid *s, double kick, size
       uint32_t hit[DEM_HIT_MAX];
       int nh = 0;
       for (uint32_t k = l0c; k < l1c; k++) {
-        const uint32_t e = lp[k];
-        hit[nh] = e;
-        nh += ptouch[e & ~DEM_PAIR_NEG];
+        const uint32_t p = cp[k];
+        hit[nh] = p;
+        nh += ptouch[p];
       }
       ntouch += nh;
       for (int h = 0; h < nh; h++) {
-        const uint32_t e = hit[h], p = e & ~DEM_PAIR_NEG;
-        const double sg = e & DEM_PAIR_NEG ? -1.0 : 1.0; /* × −1: exact negation */
-        const double *q = pres + DEM_RES * (size_t)p;
-        fx += sg * q[0];
-        fy += sg * q[1];
-        fz += sg * q[2];
+        const double *q = pres + DEM_RES * (size_t)hit[h];
+        fx -= q[0];
+        fy -= q[1];
+        fz -= q[2];
         double trx = 0.0, try_ = 0.0, trz = 0.0;
         if (rolling) {
-          const double *rr = proll + DEM_ROLL * (size_t)p;
-          trx = sg * rr[0];
-          try_ = sg * rr[1];
-          trz = sg * rr[2];
+          const double *rr = proll + DEM_ROLL * (size_t)hit[h];
+          trx = -rr[0];
+          try_ = -rr[1];
+          trz = -rr[2];
         }
         tx += trx - ri * q[3];
         ty += try_ - ri * q[4];
         tz += trz - ri * q[5];
       }
-    }
-    for (uint32_t k = d->face_start[i]; k < d->face_start[i + 1]; k++) {
-      if (!ftouch[k]) continue;
-      ntouch++;
-      const double *q = fres + DEM_RES * (size_t)k;
-      fx += q[0];
-      fy += q[1];
-      fz += q[2];
-      double trx = 0.0, try_ = 0.0, trz = 0.0;
-      if (rolling) {
-        const double *rr = froll + DEM_ROLL * (size_t)k;
-        trx = rr[0];
-        try_ = rr[1];
-        trz = rr[2];
-      }
-      tx += trx - ri * q[3];
-      ty += try_ - ri * q[4];
-      tz += trz - ri * q[5];
     }
     s->fx[i] = fx;
     s->fy[i] = fy;

@@ -262,6 +262,12 @@ static uint32_t list_reverse(const struct dem *d, size_t nl, size_t i, uint32_t 
   return DEM_NO_REV;
 }
 
+/* Owned grains i and j in the same block of the force loop (dem.c: the
+ * evaluation adds the partner's share there itself). */
+static inline int same_block(size_t i, uint32_t j, size_t nl) {
+  return j < nl && i / DEM_BLOCK == j / DEM_BLOCK;
+}
+
 /* The pairs of the list: reverse entries, the evaluating side (the lower
  * id; an entry without a reverse is evaluated by its own side), the pairs
  * each grain evaluates in its list order, and each entry's pair. */
@@ -295,23 +301,41 @@ static void list_pairs(struct dem *d, const struct part_solid *s) {
     if (w->rolling) w->pair_roll = alloc_lines(w->pair_roll, DEM_ROLL * cap);
     w->pair_cap = cap;
   }
+  CORE_ASSERT(nl + w->n_ghost < DEM_PAIR_LOCAL);
 #pragma omp parallel for schedule(static) if (nl >= DEM_PAR_GRAINS)
   for (size_t i = 0; i < nl; i++) {
     uint32_t p = w->pair_start[i];
     for (uint32_t k = d->list_start[i]; k < d->list_start[i + 1]; k++) {
       const uint32_t j = lj[k];
       if (w->list_rev[k] == DEM_NO_REV || id[i] < id[j]) {
-        w->pair_j[p] = j;
+        const int local = w->list_rev[k] != DEM_NO_REV && same_block(i, j, nl);
+        w->pair_j[p] = j | (local ? DEM_PAIR_LOCAL : 0u);
         w->list_pair[k] = p++;
       }
     }
   }
+  /* the partner-evaluated entries; those of another block's (or a ghost's
+   * owner's) evaluation are summed in the second pass: count, prefix, fill */
 #pragma omp parallel for schedule(static) if (nl >= DEM_PAR_GRAINS)
-  for (size_t i = 0; i < nl; i++)
+  for (size_t i = 0; i < nl; i++) {
+    uint32_t cnt = 0;
     for (uint32_t k = d->list_start[i]; k < d->list_start[i + 1]; k++) {
       const uint32_t r = w->list_rev[k];
-      if (r != DEM_NO_REV && id[lj[k]] < id[i]) w->list_pair[k] = w->list_pair[r] | DEM_PAIR_NEG;
+      if (r != DEM_NO_REV && id[lj[k]] < id[i]) {
+        w->list_pair[k] = w->list_pair[r] | DEM_PAIR_NEG;
+        cnt += !same_block(i, lj[k], nl);
+      }
     }
+    w->count[i] = cnt;
+  }
+  offsets_from_counts(w->count, nl, w->cross_start);
+#pragma omp parallel for schedule(static) if (nl >= DEM_PAR_GRAINS)
+  for (size_t i = 0; i < nl; i++) {
+    uint32_t q = w->cross_start[i];
+    for (uint32_t k = d->list_start[i]; k < d->list_start[i + 1]; k++)
+      if ((w->list_pair[k] & DEM_PAIR_NEG) && !same_block(i, lj[k], nl))
+        w->cross_pair[q++] = w->list_pair[k] & ~DEM_PAIR_NEG;
+  }
   memset(w->list_slot, DEM_NO_SLOT, np ? np : 1);
   memset(w->pair_touch, 0, np ? np : 1);
 }
@@ -452,6 +476,7 @@ int dem_list_rebuild(struct dem *d, struct part_solid *s, const struct geom *wal
     d->list_start = core_realloc(d->list_start, w->owned_cap * sizeof(uint32_t));
     d->face_start = core_realloc(d->face_start, w->owned_cap * sizeof(uint32_t));
     w->pair_start = core_realloc(w->pair_start, w->owned_cap * sizeof(uint32_t));
+    w->cross_start = core_realloc(w->cross_start, w->owned_cap * sizeof(uint32_t));
     d->x_ref = core_realloc(d->x_ref, w->owned_cap * sizeof(double));
     d->y_ref = core_realloc(d->y_ref, w->owned_cap * sizeof(double));
     d->z_ref = core_realloc(d->z_ref, w->owned_cap * sizeof(double));
@@ -463,6 +488,7 @@ int dem_list_rebuild(struct dem *d, struct part_solid *s, const struct geom *wal
     d->list_j = grow(d->list_j, total, &cap, sizeof(uint32_t));
     w->list_rev = core_realloc(w->list_rev, cap * sizeof(uint32_t));
     w->list_pair = core_realloc(w->list_pair, cap * sizeof(uint32_t));
+    w->cross_pair = core_realloc(w->cross_pair, cap * sizeof(uint32_t));
     d->list_cap = cap;
   }
 #pragma omp parallel for schedule(static) if (nl >= DEM_PAR_GRAINS)
@@ -501,9 +527,6 @@ int dem_list_rebuild(struct dem *d, struct part_solid *s, const struct geom *wal
     size_t cap = d->face_cap;
     d->face = grow(d->face, total, &cap, sizeof(struct geom_contact));
     w->face_slot = core_realloc(w->face_slot, cap);
-    w->face_touch = core_realloc(w->face_touch, cap);
-    w->face_res = alloc_lines(w->face_res, DEM_RES * cap);
-    if (w->rolling) w->face_roll = alloc_lines(w->face_roll, DEM_ROLL * cap);
     d->face_cap = cap;
   }
   if (have_walls) {
@@ -515,7 +538,6 @@ int dem_list_rebuild(struct dem *d, struct part_solid *s, const struct geom *wal
     }
   }
   memset(w->face_slot, DEM_NO_SLOT, total ? total : 1);
-  memset(w->face_touch, 0, total ? total : 1);
 
   /* slot occupancy */
 #pragma omp parallel for schedule(static) if (nl >= DEM_PAR_GRAINS)

@@ -10,12 +10,19 @@
 #include "dem_iact.h"
 #include "nbr.h"
 
-#define DEM_BLOCK 256      /* grains per block of the deterministic partial sums */
+/* Grains per block of the deterministic partial sums; a pair inside a block
+ * is summed into both grains by the block's own pass, one across blocks by
+ * its partner's second pass: 1024 (a Morton run of ~10 diameters) leaves the
+ * second pass a fifth of the pairs (the bench bed: 0.8 of 4.4 per grain;
+ * docs/performance.md: 12 % faster than 256, 2048 no faster again), and
+ * still a few blocks per thread for the balanced split of 5 000 grains. */
+#define DEM_BLOCK 1024
 #define DEM_MAX_FACES 64   /* wall faces within reach of one grain */
 _Static_assert(PART_SOLID_SLOTS <= 16, "the slot occupancy is a 16-bit mask");
 #define DEM_NO_SLOT 0xFFu  /* slot cache: unknown */
 #define DEM_REC 16         /* doubles per grain record */
 #define DEM_PAIR_NEG 0x80000000u /* list_pair: the partner evaluates the pair */
+#define DEM_PAIR_LOCAL 0x80000000u /* pair_j: the partner's share is added by the evaluation (dem.c) */
 #define DEM_NO_REV 0xFFFFFFFFu   /* list_rev: no reverse entry */
 #define DEM_RES 6                /* doubles per pair / face result (padded to a cache line: slower, more memory) */
 #define DEM_ROLL 3               /* doubles per rolling torque result */
@@ -62,15 +69,21 @@ struct dem_work {
   uint32_t *list_rev;      /* list_cap; DEM_NO_REV: none (one-sided: evaluated by its own side) */
   uint32_t *list_pair;     /* list_cap */
   uint32_t *pair_start;    /* owned_cap */
-  uint32_t *pair_j;        /* pair_cap */
+  uint32_t *pair_j;        /* pair_cap; DEM_PAIR_LOCAL set where the partner is an owned grain of the
+                            * evaluator's block: the evaluation adds the partner's share itself */
   size_t n_pair, pair_cap;
+  /* The entries whose share reaches grain i only through the second pass (a
+   * partner of another block, or a ghost's owner, evaluates them; take the
+   * negatives): [cross_start[i], cross_start[i+1]) of cross_pair, pair indices
+   * in list order. */
+  uint32_t *cross_start;   /* owned_cap */
+  uint32_t *cross_pair;    /* list_cap */
   /* results of the last evaluation, per pair / face entry: touching flag,
    * force on the evaluator and n x F_t (DEM_RES doubles each), rolling
-   * torque (DEM_ROLL) */
+   * torque (DEM_ROLL); the results are stored only for pairs that are not
+   * DEM_PAIR_LOCAL (the faces' are not stored: only their evaluator sums them) */
   uint8_t *pair_touch;
   double *pair_res, *pair_roll; /* pair_roll only with rolling */
-  uint8_t *face_touch;
-  double *face_res, *face_roll;
   /* slot caches: the slot where the contact of a pair / face entry was last found */
   uint8_t *list_slot;      /* per pair */
   uint8_t *face_slot;
