@@ -367,6 +367,8 @@ struct batch {
   /* per grain of the batch */
   const void *work;         /* the solver's work (slot occupancy) */
   size_t block0;            /* the block's first grain */
+  const struct dem_coef *uni; /* one material: the constants of every grain pair (not copied per
+                               * contact: the c_* entries hold only the walls'), else NULL */
   size_t grain0, n_grain;
   int first[DEM_BLOCK + 1]; /* contacts of grain grain0 + g: [first[g], first[g + 1]) */
   int touch[DEM_BLOCK];     /* touching contacts (may exceed those kept: a fault) */
@@ -513,7 +515,7 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
         b->inv_i[c] = 1.0 / s->inertia[i] + 1.0 / s->inertia[j];
       }
       const int matj = s->mat[j];
-      batch_coef(b, c, &w->coef_grain[mati < matj ? mati * nm + matj : matj * nm + mati]);
+      if (!b->uni) batch_coef(b, c, &w->coef_grain[mati < matj ? mati * nm + matj : matj * nm + mati]);
       batch_spring(b, c, s, i, s->id[j], &w->list_slot[k], rolling);
       b->object[c] = -1;
       b->idx[c] = k;
@@ -607,6 +609,8 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
 /* The contact terms of the whole batch. */
 DEM_INLINE void batch_eval(struct batch *restrict b, double dt, const enum dem_model model, const int rolling) {
   const int n = b->n;
+  const int uni = b->uni != NULL;
+  const struct dem_coef u = uni ? *b->uni : (struct dem_coef){0};
 #pragma omp simd
   for (int c = 0; c < n; c++) {
     struct dem_iact_in in;
@@ -655,13 +659,14 @@ DEM_INLINE void batch_eval(struct batch *restrict b, double dt, const enum dem_m
       in.mr[0] = in.mr[1] = in.mr[2] = 0.0;
     }
     struct dem_coef cf;
-    cf.kn = b->c_kn[c];
-    cf.kt = b->c_kt[c];
-    cf.damp_n = b->c_dn[c];
-    cf.damp_t = b->c_dt[c];
-    cf.mu = b->c_mu[c];
-    cf.mu_r = b->c_mur[c];
-    cf.zeta2 = b->c_z2[c];
+    const int own = wall || !uni; /* the contact's own constants (uni: those of every grain pair) */
+    cf.kn = own ? b->c_kn[c] : u.kn;
+    cf.kt = own ? b->c_kt[c] : u.kt;
+    cf.damp_n = own ? b->c_dn[c] : u.damp_n;
+    cf.damp_t = own ? b->c_dt[c] : u.damp_t;
+    cf.mu = own ? b->c_mu[c] : u.mu;
+    cf.mu_r = own ? b->c_mur[c] : u.mu_r;
+    cf.zeta2 = own ? b->c_z2[c] : u.zeta2;
     in.xi[0] = b->sx[c];
     in.xi[1] = b->sy[c];
     in.xi[2] = b->sz[c];
@@ -869,6 +874,16 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
   struct batch b;
   b.work = w;
   b.block0 = i0;
+  b.uni = d->par.n_mat == 1 ? &w->coef_grain[0] : NULL;
+  if (b.uni) { /* defined values where a grain pair leaves them unwritten (a vector select reads them) */
+    memset(b.c_kn, 0, sizeof b.c_kn);
+    memset(b.c_kt, 0, sizeof b.c_kt);
+    memset(b.c_dn, 0, sizeof b.c_dn);
+    memset(b.c_dt, 0, sizeof b.c_dt);
+    memset(b.c_mu, 0, sizeof b.c_mu);
+    memset(b.c_mur, 0, sizeof b.c_mur);
+    memset(b.c_z2, 0, sizeof b.c_z2);
+  }
   size_t i = i0;
   while (i < i1) {
     b.grain0 = i;
