@@ -577,10 +577,16 @@ Test(dem, energy_is_conserved_in_a_box_gas) {
 /* The grain–grain forces of a fully periodic box (no walls, no gravity,
  * e = 0.5, μ = 0.5, μ_r = 0.05; linear and Hertz–Mindlin) sum to zero to the
  * round-off of adding up the per-grain sums (bound 64 ε Σ|f_i|), and the
- * momentum Σ m v stays constant to round-off (1e-12 of Σ m|v|). */
+ * momentum Σ m v stays constant to round-off (1e-12 of Σ m|v|). With 200
+ * grains (one block of the force loop: each pair summed into both grains in
+ * the first pass) and 2500 at the same density (three blocks: the pairs
+ * across blocks reach their partner in the second pass). */
 Test(dem, momentum_is_conserved_in_a_periodic_box) {
-  const double lo[3] = {0, 0, 0}, hi[3] = {0.06, 0.05, 0.05};
-  for (int model = 0; model < 2; model++) {
+  for (int run = 0; run < 4; run++) {
+    const int model = run % 2, big = run / 2;
+    const size_t n = big ? 2500 : 200;
+    const double f = big ? cbrt(2500.0 / 200.0) : 1.0;
+    const double lo[3] = {0, 0, 0}, hi[3] = {0.06 * f, 0.05 * f, 0.05 * f};
     struct rig r;
     struct dem_pair p = linear_pair(1000.0, 0.5, 0.5);
     p.young = 1e7;
@@ -589,7 +595,7 @@ Test(dem, momentum_is_conserved_in_a_periodic_box) {
     rig_init(&r, p, lo, hi);
     r.par.model = model ? DEM_HERTZ_MINDLIN : DEM_LINEAR;
     r.par.periodic[0] = r.par.periodic[1] = r.par.periodic[2] = 1;
-    fill_random(&r, 200, 0.008, 2500, 0.0, 0.3, 50.0, 11);
+    fill_random(&r, n, 0.008, 2500, 0.0, 0.3, 50.0, 11);
     rig_setup(&r, 0.001);
     const double dt = dem_contact_time(&r.d, &r.s, 0.3) / 50.0;
     double p0[3] = {0, 0, 0}, pscale = 0.0, worst = 0.0;
@@ -624,9 +630,11 @@ Test(dem, momentum_is_conserved_in_a_periodic_box) {
     }
     double dp = 0.0;
     for (int k = 0; k < 3; k++) dp = fmax(dp, fabs(p1[k] - p0[k]) / pscale);
-    cr_log_info("momentum %s: |sum f| <= %.2f eps sum|f|, momentum change %.3g of sum m|v|, %.2f contacts/grain",
-                dem_model_name(r.par.model), worst, dp, (double)touching / 500.0 / (double)r.s.n_local);
-    cr_expect(touching > 500 * 50, "few contacts (%lld)", (long long)touching);
+    cr_log_info("momentum %s, %zu grains: |sum f| <= %.2f eps sum|f|, momentum change %.3g of sum m|v|, %.2f "
+                "contacts/grain",
+                dem_model_name(r.par.model), n, worst, dp, (double)touching / 500.0 / (double)r.s.n_local);
+    /* the gas must collide: a fifth of the grains touching at any time, on average */
+    cr_expect((double)touching > 0.2 * 500.0 * (double)n, "few contacts (%lld)", (long long)touching);
     cr_expect(dp < 1e-12, "momentum change %.3g of %.3g", dp, pscale);
     rig_free(&r);
   }
