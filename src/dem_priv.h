@@ -24,7 +24,7 @@ _Static_assert(PART_SOLID_SLOTS <= 16, "the slot occupancy is a 16-bit mask");
 #define DEM_PAIR_NEG 0x80000000u /* list_pair: the partner evaluates the pair */
 #define DEM_PAIR_LOCAL 0x80000000u /* pair_j: the partner's share is added by the evaluation (dem.c) */
 #define DEM_NO_REV 0xFFFFFFFFu   /* list_rev: no reverse entry */
-#define DEM_RES 6                /* doubles per pair / face result (padded to a cache line: slower, more memory) */
+#define DEM_RES 6                /* doubles per pair result (padded to a cache line: slower, more memory) */
 #define DEM_ROLL 3               /* doubles per rolling torque result */
 /* Loops over fewer grains run on one thread: a parallel region costs more
  * than it saves there (and much more on a loaded machine). The results do
@@ -78,10 +78,10 @@ struct dem_work {
    * in list order. */
   uint32_t *cross_start;   /* owned_cap */
   uint32_t *cross_pair;    /* list_cap */
-  /* results of the last evaluation, per pair / face entry: touching flag,
-   * force on the evaluator and n x F_t (DEM_RES doubles each), rolling
-   * torque (DEM_ROLL); the results are stored only for pairs that are not
-   * DEM_PAIR_LOCAL (the faces' are not stored: only their evaluator sums them) */
+  /* results of the last evaluation, per pair: touching flag, force on the
+   * evaluator and n x F_t (DEM_RES doubles each), rolling torque (DEM_ROLL);
+   * the forces and torques are stored only for pairs that are not
+   * DEM_PAIR_LOCAL (a wall face's go straight into its grain's sums) */
   uint8_t *pair_touch;
   double *pair_res, *pair_roll; /* pair_roll only with rolling */
   /* slot caches: the slot where the contact of a pair / face entry was last found */
