@@ -370,8 +370,8 @@ struct batch {
   const struct dem_coef *uni; /* one material: the constants of every grain pair (not copied per
                                * contact: the c_* entries hold only the walls'), else NULL */
   size_t grain0, n_grain;
-  int first[DEM_BLOCK + 1]; /* contacts of grain grain0 + g: [first[g], first[g + 1]) */
-  int touch[DEM_BLOCK];     /* touching contacts (may exceed those kept: a fault) */
+  int first[DEM_BLOCK_MAX + 1]; /* contacts of grain grain0 + g: [first[g], first[g + 1]) */
+  int touch[DEM_BLOCK_MAX];     /* touching contacts (may exceed those kept: a fault) */
   int n;                    /* contacts in the batch */
 };
 
@@ -833,7 +833,7 @@ DEM_INLINE void batch_store(struct dem *d, struct part_solid *s, const struct ba
  * grain of the block, the partner's share), the results of the other pairs
  * kept for their partner's second pass; `model` and `rolling` are
  * compile-time constants in each instance (forces_* below). The blocks are
- * fixed runs of DEM_BLOCK grains, so these sums do not depend on the thread
+ * fixed runs of block_size grains, so these sums do not depend on the thread
  * count. Adding the partner's share here rather than in its second pass
  * leaves that pass the pairs across blocks only (docs/performance.md).
  *
@@ -847,7 +847,7 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
                            const enum dem_model model, const int rolling) {
   struct dem_work *w = d->work;
   const size_t nl = s->n_local;
-  const size_t i0 = blk * DEM_BLOCK, i1 = i0 + DEM_BLOCK < nl ? i0 + DEM_BLOCK : nl;
+  const size_t bs = w->block_size, i0 = blk * bs, i1 = i0 + bs < nl ? i0 + bs : nl;
   const int nw = d->par.n_wall;
   const double gx = d->par.gravity[0], gy = d->par.gravity[1], gz = d->par.gravity[2];
   struct dem_block *B = &w->block[blk];
@@ -860,8 +860,8 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
   B->fault_kind = 0;
   B->fault_count = 0;
   B->n_touch = 0;
-  double acc[DEM_BLOCK][6];
-  int nct[DEM_BLOCK];
+  double acc[DEM_BLOCK_MAX][6];
+  int nct[DEM_BLOCK_MAX];
   for (size_t i = i0; i < i1; i++) {
     const size_t g = i - i0;
     const double mi = s->mass[i];
@@ -914,7 +914,7 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
 DEM_INLINE void sum_block(struct dem *d, struct part_solid *s, double kick, size_t blk, const int rolling) {
   const struct dem_work *w = d->work;
   const size_t nl = s->n_local;
-  const size_t i0 = blk * DEM_BLOCK, i1 = i0 + DEM_BLOCK < nl ? i0 + DEM_BLOCK : nl;
+  const size_t bs = w->block_size, i0 = blk * bs, i1 = i0 + bs < nl ? i0 + bs : nl;
   struct dem_block *B = &w->block[blk];
   const uint32_t *restrict cs = w->cross_start, *restrict cp = w->cross_pair;
   const uint8_t *restrict ptouch = w->pair_touch;
@@ -997,7 +997,7 @@ static void block_costs(const struct dem *d, const struct part_solid *s) {
   double c = 0.0;
   w->block_cost[0] = 0.0;
   for (size_t b = 0; b < w->n_block; b++) {
-    const size_t i0 = b * DEM_BLOCK, i1 = i0 + DEM_BLOCK < nl ? i0 + DEM_BLOCK : nl;
+    const size_t bs = w->block_size, i0 = b * bs, i1 = i0 + bs < nl ? i0 + bs : nl;
     c += 2.0 * (double)(i1 - i0) + (double)(d->list_start[i1] - d->list_start[i0]) +
          (double)(w->pair_start[i1] - w->pair_start[i0]) + (double)(d->face_start[i1] - d->face_start[i0]) +
          4.0 * (double)w->block[b].n_touch;
@@ -1032,7 +1032,7 @@ static void thread_blocks(const struct dem_work *w, int t, int nt, size_t *b0, s
     const struct dem_work *w = d->work;                                                                 \
     const size_t nb = w->n_block;                                                                       \
     block_costs(d, s);                                                                                  \
-    _Pragma("omp parallel if (nb * DEM_BLOCK >= DEM_PAR_GRAINS)")                                       \
+    _Pragma("omp parallel if (nb * w->block_size >= DEM_PAR_GRAINS)")                                   \
     {                                                                                                   \
       size_t b0, b1;                                                                                    \
       thread_blocks(w, omp_get_thread_num(), omp_get_num_threads(), &b0, &b1);                          \

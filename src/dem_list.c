@@ -264,8 +264,8 @@ static uint32_t list_reverse(const struct dem *d, size_t nl, size_t i, uint32_t 
 
 /* Owned grains i and j in the same block of the force loop (dem.c: the
  * evaluation adds the partner's share there itself). */
-static inline int same_block(size_t i, uint32_t j, size_t nl) {
-  return j < nl && i / DEM_BLOCK == j / DEM_BLOCK;
+static inline int same_block(size_t i, uint32_t j, size_t nl, size_t block) {
+  return j < nl && i / block == j / block;
 }
 
 /* The pairs of the list: reverse entries, the evaluating side (the lower
@@ -308,7 +308,7 @@ static void list_pairs(struct dem *d, const struct part_solid *s) {
     for (uint32_t k = d->list_start[i]; k < d->list_start[i + 1]; k++) {
       const uint32_t j = lj[k];
       if (w->list_rev[k] == DEM_NO_REV || id[i] < id[j]) {
-        const int local = w->list_rev[k] != DEM_NO_REV && same_block(i, j, nl);
+        const int local = w->list_rev[k] != DEM_NO_REV && same_block(i, j, nl, w->block_size);
         w->pair_j[p] = j | (local ? DEM_PAIR_LOCAL : 0u);
         w->list_pair[k] = p++;
       }
@@ -323,7 +323,7 @@ static void list_pairs(struct dem *d, const struct part_solid *s) {
       const uint32_t r = w->list_rev[k];
       if (r != DEM_NO_REV && id[lj[k]] < id[i]) {
         w->list_pair[k] = w->list_pair[r] | DEM_PAIR_NEG;
-        cnt += !same_block(i, lj[k], nl);
+        cnt += !same_block(i, lj[k], nl, w->block_size);
       }
     }
     w->count[i] = cnt;
@@ -333,7 +333,7 @@ static void list_pairs(struct dem *d, const struct part_solid *s) {
   for (size_t i = 0; i < nl; i++) {
     uint32_t q = w->cross_start[i];
     for (uint32_t k = d->list_start[i]; k < d->list_start[i + 1]; k++)
-      if ((w->list_pair[k] & DEM_PAIR_NEG) && !same_block(i, lj[k], nl))
+      if ((w->list_pair[k] & DEM_PAIR_NEG) && !same_block(i, lj[k], nl, w->block_size))
         w->cross_pair[q++] = w->list_pair[k] & ~DEM_PAIR_NEG;
   }
   memset(w->list_slot, DEM_NO_SLOT, np ? np : 1);
@@ -501,6 +501,7 @@ int dem_list_rebuild(struct dem *d, struct part_solid *s, const struct geom *wal
         if (in_reach(d, s, i, j)) d->list_j[k++] = j;
       }
   }
+  w->block_size = dem_block_size(nl);
   list_pairs(d, s);
 
   /* wall faces within r + skin: count, prefix, fill */
@@ -555,7 +556,7 @@ int dem_list_rebuild(struct dem *d, struct part_solid *s, const struct geom *wal
   memcpy(d->z_ref, s->z, nl * sizeof(double));
 
   /* per-block partial sums */
-  w->n_block = (nl + DEM_BLOCK - 1) / DEM_BLOCK;
+  w->n_block = (nl + w->block_size - 1) / w->block_size;
   if (w->n_block > w->block_cap || !w->block) {
     size_t cap = w->block_cap;
     const size_t old = w->block ? w->block_cap : 0;

@@ -12,11 +12,20 @@
 
 /* Grains per block of the deterministic partial sums; a pair inside a block
  * is summed into both grains by the block's own pass, one across blocks by
- * its partner's second pass: 1024 (a Morton run of ~10 diameters) leaves the
- * second pass a fifth of the pairs (the bench bed: 0.8 of 4.4 per grain;
- * docs/performance.md: 12 % faster than 256, 2048 no faster again), and
- * still a few blocks per thread for the balanced split of 5 000 grains. */
-#define DEM_BLOCK 1024
+ * its partner's second pass. Larger blocks leave the second pass fewer
+ * pairs (1024, a Morton run of ~10 diameters: a fifth of them in the bench
+ * bed, 0.8 of 4.4 per grain; 12 % faster than 256, 2048 no faster again:
+ * docs/performance.md), smaller ones balance the threads better (each
+ * thread takes whole blocks). So the size follows the owned grains' count,
+ * at each rebuild and never from the thread count: the largest power of two
+ * in [DEM_BLOCK_MIN, DEM_BLOCK_MAX] that leaves at least 32 blocks. */
+#define DEM_BLOCK_MIN 256
+#define DEM_BLOCK_MAX 1024
+static inline size_t dem_block_size(size_t n_owned) {
+  size_t b = DEM_BLOCK_MIN;
+  while (b < DEM_BLOCK_MAX && 2 * b * 32 <= n_owned) b *= 2;
+  return b;
+}
 #define DEM_MAX_FACES 64   /* wall faces within reach of one grain */
 _Static_assert(PART_SOLID_SLOTS <= 16, "the slot occupancy is a 16-bit mask");
 #define DEM_NO_SLOT 0xFFu  /* slot cache: unknown */
@@ -31,7 +40,7 @@ _Static_assert(PART_SOLID_SLOTS <= 16, "the slot occupancy is a 16-bit mask");
  * not depend on it (nor on the thread count). */
 #define DEM_PAR_GRAINS 2048
 
-/* Per block of DEM_BLOCK owned grains: partial sums of the force loop, summed
+/* Per block of block_size owned grains: partial sums of the force loop, summed
  * over blocks in block order afterwards (independent of the thread count). */
 struct dem_block {
   double energy;      /* elastic energy of the contacts */
@@ -106,7 +115,8 @@ struct dem_work {
   /* per owned grain: bit q set if slot q holds a contact (from the slots at
    * each rebuild, kept by the force loop) */
   uint16_t *occ;
-  /* per-block partial sums */
+  /* per-block partial sums: blocks of block_size owned grains (dem_block_size at the last rebuild) */
+  size_t block_size;
   size_t n_block, block_cap;
   struct dem_block *block;
   /* per block + 1: the force loop's estimated work before each block (list

@@ -579,7 +579,7 @@ Test(dem, energy_is_conserved_in_a_box_gas) {
  * round-off of adding up the per-grain sums (bound 64 ε Σ|f_i|), and the
  * momentum Σ m v stays constant to round-off (1e-12 of Σ m|v|). With 200
  * grains (one block of the force loop: each pair summed into both grains in
- * the first pass) and 2500 at the same density (three blocks: the pairs
+ * the first pass) and 2500 at the same density (ten blocks of 256: the pairs
  * across blocks reach their partner in the second pass). */
 Test(dem, momentum_is_conserved_in_a_periodic_box) {
   for (int run = 0; run < 4; run++) {
