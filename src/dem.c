@@ -826,6 +826,38 @@ DEM_INLINE void batch_store(struct dem *d, struct part_solid *s, const struct ba
   }
 }
 
+/* The sums of grains [i0, i1) (acc, nct: from i0) before their contacts:
+ * gravity and the held force. */
+static void sums_start(const struct dem *d, const struct part_solid *s, size_t i0, size_t i1,
+                       double (*restrict acc)[6], int *restrict nct) {
+  const double gx = d->par.gravity[0], gy = d->par.gravity[1], gz = d->par.gravity[2];
+  for (size_t i = i0; i < i1; i++) {
+    const size_t g = i - i0;
+    const double mi = s->mass[i];
+    acc[g][0] = mi * gx + s->hx[i];
+    acc[g][1] = mi * gy + s->hy[i];
+    acc[g][2] = mi * gz + s->hz[i];
+    acc[g][3] = acc[g][4] = acc[g][5] = 0.0;
+    nct[g] = 0;
+  }
+}
+
+/* The block's sums into the store (the second pass adds what other blocks
+ * evaluated). */
+static void sums_store(struct part_solid *s, size_t i0, size_t i1, const double (*restrict acc)[6],
+                       const int *restrict nct) {
+  for (size_t i = i0; i < i1; i++) {
+    const size_t g = i - i0;
+    s->fx[i] = acc[g][0];
+    s->fy[i] = acc[g][1];
+    s->fz[i] = acc[g][2];
+    s->tx[i] = acc[g][3];
+    s->ty[i] = acc[g][4];
+    s->tz[i] = acc[g][5];
+    s->n_contact[i] = nct[g];
+  }
+}
+
 /* First pass over one block of owned grains: the contacts each grain
  * evaluates (its pairs with grains of higher id, and its walls), summed into
  * the grains of the block (gravity and the held force first, then each
@@ -849,7 +881,6 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
   const size_t nl = s->n_local;
   const size_t bs = w->block_size, i0 = blk * bs, i1 = i0 + bs < nl ? i0 + bs : nl;
   const int nw = d->par.n_wall;
-  const double gx = d->par.gravity[0], gy = d->par.gravity[1], gz = d->par.gravity[2];
   struct dem_block *B = &w->block[blk];
   double *bw = w->block_wall + blk * 6 * (size_t)(nw > 0 ? nw : 1);
   memset(bw, 0, 6 * (size_t)(nw > 0 ? nw : 1) * sizeof(double));
@@ -862,15 +893,7 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
   B->n_touch = 0;
   double acc[DEM_BLOCK_MAX][6];
   int nct[DEM_BLOCK_MAX];
-  for (size_t i = i0; i < i1; i++) {
-    const size_t g = i - i0;
-    const double mi = s->mass[i];
-    acc[g][0] = mi * gx + s->hx[i];
-    acc[g][1] = mi * gy + s->hy[i];
-    acc[g][2] = mi * gz + s->hz[i];
-    acc[g][3] = acc[g][4] = acc[g][5] = 0.0;
-    nct[g] = 0;
-  }
+  sums_start(d, s, i0, i1, acc, nct);
   struct batch b;
   b.work = w;
   b.block0 = i0;
@@ -894,16 +917,7 @@ DEM_INLINE void eval_block(struct dem *d, struct part_solid *s, const struct geo
     batch_eval(&b, dt, model, rolling);
     batch_store(d, s, &b, B, bw, acc, nct, rolling);
   }
-  for (i = i0; i < i1; i++) {
-    const size_t g = i - i0;
-    s->fx[i] = acc[g][0];
-    s->fy[i] = acc[g][1];
-    s->fz[i] = acc[g][2];
-    s->tx[i] = acc[g][3];
-    s->ty[i] = acc[g][4];
-    s->tz[i] = acc[g][5];
-    s->n_contact[i] = nct[g];
-  }
+  sums_store(s, i0, i1, acc, nct);
 }
 
 /* Second pass over one block (after the first over all blocks): each grain
