@@ -67,13 +67,15 @@ add_test(NAME dambreak_water_coarse
           --set fluid.dx=0.005 --set time.end=0.18 --set output.interval=0.005)
 set_tests_properties(dambreak_water_coarse PROPERTIES LABELS "slow" TIMEOUT 1200)
 
-# Angle of repose of a poured heap of glass beads within the range that Zhou,
+# Angle of repose of poured heaps of glass beads within the range that Zhou,
 # Xu, Yu & Zulli (2002), Powder Technol. 125, 45-54, report (20-30 degrees;
-# validation/README.md). The script's own pass/fail.
+# validation/README.md): the mean of four heaps (seeds of the lattice jitter),
+# since one heap is one sample of a chaotic pour (validation/repose.py). The
+# script's own pass/fail.
 add_test(NAME repose_heap
   COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/validation/repose.py
           --demsph $<TARGET_FILE:demsph> --case ${CMAKE_SOURCE_DIR}/cases/repose.yaml
-          --out ${CMAKE_BINARY_DIR}/repose)
+          --out ${CMAKE_BINARY_DIR}/repose --seeds 1 2 3 4)
 set_tests_properties(repose_heap PROPERTIES LABELS "slow" TIMEOUT 1500)
 
 # The main job, short: the solid-liquid dam break to t = 0.15 s from its settled
