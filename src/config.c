@@ -108,7 +108,13 @@ static int decode_document(const char *path, yaml_document_t *doc, const char *c
 
 int config_load(const char *path, const char *const *sets, int n_sets, struct config_case *out,
                 struct core_err *err) {
+  return config_load_cache(path, sets, n_sets, NULL, out, err);
+}
+
+int config_load_cache(const char *path, const char *const *sets, int n_sets, const struct config_cache *cache,
+                      struct config_case *out, struct core_err *err) {
   init_case(out, path);
+  if (cache) out->cache = *cache;
   yaml_document_t doc;
   int status = read_document(path, &doc, err);
   if (status != CORE_OK) return status;
@@ -118,12 +124,21 @@ int config_load(const char *path, const char *const *sets, int n_sets, struct co
     /* leave nothing half-built behind: the caller need not free on error */
     config_free(out);
     init_case(out, path);
+    if (cache) out->cache = *cache;
     return status;
   }
   char *text = config_dump(out);
   out->hash = XXH64(text, strlen(text), 0);
   free(text);
   return CORE_OK;
+}
+
+const char *config_cache_prefix(const struct config_cache *cache, const char *source, char *buf, size_t cap) {
+  if (cache->off || !source || !source[0]) return NULL;
+  if (!cache->dir[0]) return source;
+  const char *slash = strrchr(source, '/');
+  const int n = snprintf(buf, cap, "%s/%s", cache->dir, slash ? slash + 1 : source);
+  return n > 0 && (size_t)n < cap ? buf : NULL; /* a path too long for buf: no cache rather than a wrong one */
 }
 
 void config_free(struct config_case *c) {

@@ -252,8 +252,20 @@ struct config_probe {
   struct config_probe_analysis analysis;/* grid probes, optional */
 };
 
+/* Where the grids that the walls' set-up can rebuild are kept: a mesh's
+ * distance grid, the liquid's and the voidage's γ grids. Not a key of the
+ * case (where a machine keeps its files is not physics; it is not in
+ * used_case.yaml or the case's hash); the command line and DEMSPH_CACHE
+ * set it (docs/case-format.md, "The caches"). */
+struct config_cache {
+  int off;                    /* 1: neither read nor written (every grid built) */
+  char dir[CONFIG_PATH_LEN];  /* "": next to the file each comes from (the STL, the case); else this
+                               * directory, which must exist */
+};
+
 struct config_case {
   char path[CONFIG_PATH_LEN];  /* the case file as given */
+  struct config_cache cache;   /* where the walls' grids are kept (config_load_cache) */
   char name[CONFIG_NAME_LEN];  /* `name:`; default: the file's base name without .yaml */
   double gravity[3];           /* [m/s^2]; default (0, 0, -9.81) */
   int has_domain;              /* 1 if `domain:` given (needed when walls are unbounded) */
@@ -282,6 +294,17 @@ struct config_case {
  * or CORE_ERR_MEMORY (same form) for a mesh grid of absurdly many nodes. */
 int config_load(const char *path, const char *const *sets, int n_sets, struct config_case *out,
                 struct core_err *err);
+/* The same with the caches kept as `cache` says (NULL: next to their files,
+ * as config_load does). */
+int config_load_cache(const char *path, const char *const *sets, int n_sets, const struct config_cache *cache,
+                      struct config_case *out, struct core_err *err);
+
+/* The prefix of the cache files of the grids made from `source` (a mesh's
+ * STL, the case file): NULL where the caches are off, `source` itself where
+ * they are kept next to their files, else "DIR/<source's base name>" in buf.
+ * The files are "<prefix>.<key>.sdf" / ".gamma", the key a hash of every
+ * input of the grid, so one directory can serve any number of cases. */
+const char *config_cache_prefix(const struct config_cache *cache, const char *source, char *buf, size_t cap);
 
 /* The fully resolved case (every key, defaults included) as YAML text,
  * malloc'ed, NUL-terminated. config_load sets out->hash from this text. */

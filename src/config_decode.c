@@ -480,7 +480,9 @@ static int sample_meshes(struct config_ctx *ctx, struct config_case *c) {
     struct geom_mesh *m = &t->g->mesh[t->mesh];
     const double dx = t->grid_dx > 0.0 ? t->grid_dx : mesh_default_dx(c, m);
     struct core_err e;
-    const int rc = geom_mesh_sample(m, dx, mesh_pad(c, dx), 1, &e);
+    char buf[CONFIG_PATH_LEN + 8];
+    const char *prefix = config_cache_prefix(&c->cache, m->source, buf, sizeof buf);
+    const int rc = geom_mesh_sample(m, dx, mesh_pad(c, dx), prefix, &e);
     if (rc != CORE_OK) {
       config_path_pop(ctx, 0);
       config_path_push(ctx, t->path);

@@ -134,13 +134,13 @@ int geom_mesh_read_stl(struct geom_mesh *m, const char *path, double scale, stru
 /* Samples the exact signed distance on a grid of spacing dx over the box
  * padded by at least `pad` (whole cells; node 0 on the box's low corner),
  * OpenMP-parallel over nodes and bit-identical for any thread count. With
- * use_cache (and a mesh read from a file), the grid is first looked for in
- * "<source>.<key>.sdf" (key: XXH64 of the mesh, the grid's layout and the
- * format version; header, size and checksum verified) and written there
- * after a build. Then refuses a grid too coarse for the mesh: |φ| > dx/2 at
+ * a cache_prefix (and a mesh read from a file), the grid is first looked for
+ * in "<cache_prefix>.<key>.sdf" (key: XXH64 of the mesh, the grid's layout
+ * and the format version; header, size and checksum verified) and written
+ * there after a build; NULL: no cache. Then refuses a grid too coarse for the mesh: |φ| > dx/2 at
  * a vertex or triangle centre, or a gradient pointing out of the mesh at a
  * centre (a part thinner than dx). */
-int geom_mesh_sample(struct geom_mesh *m, double dx, double pad, int use_cache, struct core_err *err);
+int geom_mesh_sample(struct geom_mesh *m, double dx, double pad, const char *cache_prefix, struct core_err *err);
 /* The exact signed distance (> 0 inside) from the triangles; grad (may be
  * NULL) receives its gradient. For tests and the grid; slow. */
 double geom_mesh_distance(const struct geom_mesh *m, const double p[3], double grad[3]);

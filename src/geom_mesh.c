@@ -927,11 +927,11 @@ static int check_resolution(const struct geom_mesh *m, struct core_err *err) {
 
 /* Builds the values, or reads them from the cache (and writes the cache
  * after a build); the note says which. */
-static void sample_values(struct geom_mesh *m, int use_cache) {
+static void sample_values(struct geom_mesh *m, const char *cache_prefix) {
   struct geom_grid *gr = &m->sdf;
-  use_cache = use_cache && m->file_hash != 0; /* a mesh not read from a file has no place for one */
+  const int use_cache = cache_prefix && m->file_hash != 0; /* a mesh not read from a file has no place for one */
   char path[GEOM_PATH_LEN + 32], why[256] = "", werr[256] = "";
-  snprintf(path, sizeof path, "%s.%016llx.sdf", m->source, (unsigned long long)cache_key(m, gr));
+  snprintf(path, sizeof path, "%s.%016llx.sdf", use_cache ? cache_prefix : "", (unsigned long long)cache_key(m, gr));
   m->cache_note[0] = '\0';
   const int got = use_cache ? cache_read(path, m, gr, why, sizeof why) : 1;
   if (use_cache && got == 0) {
@@ -949,7 +949,7 @@ static void sample_values(struct geom_mesh *m, int use_cache) {
     snprintf(m->cache_note, sizeof m->cache_note, "%scache not written to %s: %s", old, path, werr);
 }
 
-int geom_mesh_sample(struct geom_mesh *m, double dx, double pad, int use_cache, struct core_err *err) {
+int geom_mesh_sample(struct geom_mesh *m, double dx, double pad, const char *cache_prefix, struct core_err *err) {
   const double t0 = core_time();
   double lo[3];
   int n[3];
@@ -959,7 +959,7 @@ int geom_mesh_sample(struct geom_mesh *m, double dx, double pad, int use_cache, 
   geom_grid_free(&m->sdf);
   geom_grid_alloc(&m->sdf, lo, dx, n);
   m->from_cache = 0;
-  sample_values(m, use_cache);
+  sample_values(m, cache_prefix);
   m->build_seconds = core_time() - t0;
   return check_resolution(m, err);
 }

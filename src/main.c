@@ -30,6 +30,8 @@ struct cli_args {
   const char *resume;   /* --resume DIR: continue from its newest checkpoint */
   int force;            /* --force: resume even if the physics changed */
   int fpe;              /* 1: --fpe, trap invalid operations, division by zero and overflow */
+  const char *cache;    /* --cache DIR (NULL: DEMSPH_CACHE, else next to the files) */
+  int no_cache;         /* --no-cache */
 };
 
 /* The one piece of global state: a signal handler can reach nothing else.
@@ -55,8 +57,8 @@ static void print_help(FILE *f) {
           "demsph %s — DEM–SPH solid–liquid flows with signed-distance walls\n\n"
           "usage:\n"
           "  demsph run CASE.yaml [-o OUTDIR] [--set key.path=value]... [--threads N] [--fpe]\n"
-          "             [--resume OUTDIR | --restart FILE.ckpt] [--force]\n"
-          "  demsph check CASE.yaml [--set key.path=value]...\n"
+          "             [--resume OUTDIR | --restart FILE.ckpt] [--force] [--cache DIR | --no-cache]\n"
+          "  demsph check CASE.yaml [--set key.path=value]... [--cache DIR | --no-cache]\n"
           "  demsph inspect FILE.ckpt\n"
           "  demsph --version | --help\n\n"
           "run    simulates the case; writes OUTDIR (default results/<case name>): used_case.yaml,\n"
@@ -80,6 +82,10 @@ static void print_help(FILE *f) {
           "              debugging: run it under gdb to see the line)\n"
           "check  validates the case and prints what the run will be (particles or grains, h, c0,\n"
           "       contact time, dt and the limit that sets it, memory, checkpoints)\n"
+          "--cache DIR  keeps the grids the walls' set-up can rebuild (a mesh's distance grid, the gamma\n"
+          "       grids) in DIR (created if missing) instead of next to the STL and case files;\n"
+          "       --no-cache neither reads nor writes them; default: the environment's DEMSPH_CACHE\n"
+          "       (a directory, or `off`), else next to the files\n"
           "inspect verifies a checkpoint and lists what it holds (step, time, case hash, blocks)\n\n"
           "exit status: 0 ok, 1 usage, 2 bad case file or checkpoint, 3 run went unstable, 4 i/o error,\n"
           "       5 memory, 130 / 143 stopped by SIGINT / SIGTERM (after writing a checkpoint)\n"
@@ -116,6 +122,11 @@ static int parse_args(int argc, char **argv, struct cli_args *a) {
       a->force = 1;
     } else if (!strcmp(arg, "--fpe")) {
       a->fpe = 1;
+    } else if (!strcmp(arg, "--cache")) {
+      if (++i >= argc || !argv[i][0]) return fprintf(stderr, "demsph: --cache needs a directory\n"), -1;
+      a->cache = argv[i];
+    } else if (!strcmp(arg, "--no-cache")) {
+      a->no_cache = 1;
     } else if (arg[0] == '-' && arg[1]) {
       return fprintf(stderr, "demsph: unknown option '%s' (see demsph --help)\n", arg), -1;
     } else if (!a->command) {
@@ -136,6 +147,36 @@ static int parse_args(int argc, char **argv, struct cli_args *a) {
     return fprintf(stderr, "demsph: --restart, --resume and --force go with `run`\n"), -1;
   if (a->force && !a->restart && !a->resume)
     return fprintf(stderr, "demsph: --force only means something with --resume or --restart\n"), -1;
+  if (a->cache && a->no_cache) return fprintf(stderr, "demsph: --cache and --no-cache exclude each other\n"), -1;
+  return 0;
+}
+
+/* Where the walls' grids are kept: --cache / --no-cache, else DEMSPH_CACHE
+ * (a directory, or "off"), else next to their files. A directory asked for
+ * is created; one that cannot be is an error (exit status 4) rather than a
+ * silent rebuild of every grid on every run. */
+static int resolve_cache(const struct cli_args *a, struct config_cache *cc) {
+  memset(cc, 0, sizeof *cc);
+  const char *env = getenv("DEMSPH_CACHE");
+  const char *dir = a->cache, *from = "--cache";
+  if (a->no_cache) {
+    cc->off = 1;
+    return 0;
+  }
+  if (!dir && env && env[0]) {
+    from = "DEMSPH_CACHE";
+    if (!strcmp(env, "off")) {
+      cc->off = 1;
+      return 0;
+    }
+    dir = env;
+  }
+  if (!dir) return 0;
+  if (strlen(dir) >= sizeof cc->dir - 1)
+    return fprintf(stderr, "demsph: %s: the directory's name is too long\n", from), CORE_ERR_USAGE;
+  struct core_err err;
+  if (io_mkdir_p(dir, &err) != CORE_OK) return fprintf(stderr, "demsph: %s: %s\n", from, err.msg), CORE_ERR_IO;
+  snprintf(cc->dir, sizeof cc->dir, "%s", dir);
   return 0;
 }
 
@@ -344,6 +385,8 @@ static void print_check(const struct sim *s) {
   print_meshes(&c->walls);
   print_meshes(&c->fluid.regions);
   print_meshes(&c->grains.regions);
+  if (c->cache.off) printf("caches        off (--no-cache or DEMSPH_CACHE=off): every grid is built\n");
+  else if (c->cache.dir[0]) printf("caches        the walls' grids are kept in %s\n", c->cache.dir);
   if (s->has_grains) print_check_grains(s);
   if (s->has_fluid) print_check_fluid(s);
   if (s->coupled) print_check_coupling(s);
@@ -663,9 +706,12 @@ int main(int argc, char **argv) {
   if (a.fpe && fpe_enable() != 0) return CORE_ERR_USAGE;
   if (a.threads > 0) omp_set_num_threads(a.threads);
 
+  struct config_cache cache;
+  int rc = resolve_cache(&a, &cache);
+  if (rc) return rc;
   struct config_case c;
   struct core_err err;
-  int rc = config_load(a.case_path, a.sets, a.n_sets, &c, &err);
+  rc = config_load_cache(a.case_path, a.sets, a.n_sets, &cache, &c, &err);
   if (rc) {
     fprintf(stderr, "%s\n", err.msg);
     return rc;

@@ -410,7 +410,9 @@ static void report_gamma(void *ctx, double done) {
 int sim_build_gamma(const struct sim *s, struct geom_gamma *gg, const struct geom *walls, const struct kernel *k,
                     double grid_dx, double offset, const char *what, struct core_err *err) {
   struct gamma_report r = {s, what};
-  const struct geom_gamma_opts o = {s->cfg->fluid.gamma_box_template ? 0 : GEOM_GAMMA_NO_TEMPLATE, s->cfg->path,
+  char buf[CONFIG_PATH_LEN + 8];
+  const char *prefix = config_cache_prefix(&s->cfg->cache, s->cfg->path, buf, sizeof buf);
+  const struct geom_gamma_opts o = {s->cfg->fluid.gamma_box_template ? 0 : GEOM_GAMMA_NO_TEMPLATE, prefix,
                                     s->setup_progress ? report_gamma : NULL, &r};
   return geom_gamma_build_opts(gg, walls, k, grid_dx, s->domain_lo, s->domain_hi, offset, &o, err);
 }

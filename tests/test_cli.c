@@ -25,6 +25,11 @@ static int exists(const char *path) {
   return stat(path, &st) == 0;
 }
 
+/* The commands below run with the place of the caches as the tests expect it,
+ * whatever the environment of whoever runs the suite says. */
+static void no_cache_from_the_environment(void) { unsetenv("DEMSPH_CACHE"); }
+TestSuite(cli, .init = no_cache_from_the_environment);
+
 static void remove_tree(const char *dir) {
   char cmd[256];
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
@@ -266,6 +271,81 @@ Test(cli, gamma_grid_is_kept_next_to_the_case, .timeout = 300) {
   snprintf(a, sizeof a, "%s/run0/fluid_000001.vtp", dir);
   snprintf(b, sizeof b, "%s/run1/fluid_000001.vtp", dir);
   assert_same_file(a, b);
+  remove_tree(dir);
+}
+
+/* Files in dir whose names contain part. */
+static int count_files(const char *dir, const char *part) {
+  char cmd[512], out[64];
+  snprintf(cmd, sizeof cmd, "ls -a %s | grep -c -F '%s'", dir, part);
+  FILE *f = popen(cmd, "r");
+  cr_assert_not_null(f);
+  const int ok = fgets(out, sizeof out, f) != NULL;
+  pclose(f);
+  return ok ? atoi(out) : 0;
+}
+
+/* --cache DIR / DEMSPH_CACHE put a mesh's distance grid and the γ grid in one
+ * directory (created), which the next call reads; --no-cache and
+ * DEMSPH_CACHE=off build everything and write nothing; a directory that
+ * cannot be made is an i/o error (4) before anything else, and the two
+ * options together a usage error (1). */
+Test(cli, caches_go_where_they_are_asked_to_or_nowhere, .timeout = 300) {
+  char dir[64], out[8192], cmd[1400], want[200];
+  tmpdir(dir, sizeof dir);
+  snprintf(cmd, sizeof cmd, "mkdir -p %s/case/meshes && cp " SRC "/cases/hydrostatic-mesh.yaml %s/case/ && cp " SRC
+           "/cases/meshes/tank.stl %s/case/meshes/", dir, dir, dir);
+  cr_assert_eq(system(cmd), 0);
+  const char *check = DEMSPH_BINARY " check %s/case/hydrostatic-mesh.yaml --set fluid.dx=0.01";
+  char base[400];
+  snprintf(base, sizeof base, check, dir);
+  /* first call: both grids built and written into the new directory */
+  snprintf(cmd, sizeof cmd, "%s --cache %s/c/sub", base, dir);
+  cr_assert_eq(run_cmd(cmd, out, sizeof out), 0, "%s", out);
+  snprintf(want, sizeof want, "caches        the walls' grids are kept in %s/c/sub", dir);
+  cr_expect(strstr(out, want) != NULL, "%s", out);
+  snprintf(want, sizeof want, "cache written to %s/c/sub/tank.stl.", dir);
+  cr_expect(strstr(out, want) != NULL, "the mesh's grid: %s", out);
+  snprintf(want, sizeof want, "cache written to %s/c/sub/hydrostatic-mesh.yaml.", dir);
+  cr_expect(strstr(out, want) != NULL, "the gamma grid: %s", out);
+  char place[200];
+  snprintf(place, sizeof place, "%s/c/sub", dir);
+  cr_expect_eq(count_files(place, ".sdf"), 1);
+  cr_expect_eq(count_files(place, ".gamma"), 1);
+  snprintf(place, sizeof place, "%s/case", dir);
+  cr_expect_eq(count_files(place, ".gamma"), 0, "nothing next to the case");
+  snprintf(place, sizeof place, "%s/case/meshes", dir);
+  cr_expect_eq(count_files(place, ".sdf"), 0, "nothing next to the mesh");
+  /* the environment names the same place: both read */
+  snprintf(cmd, sizeof cmd, "DEMSPH_CACHE=%s/c/sub %s", dir, base);
+  cr_assert_eq(run_cmd(cmd, out, sizeof out), 0, "%s", out);
+  snprintf(want, sizeof want, "read from %s/c/sub/tank.stl.", dir);
+  cr_expect(strstr(out, want) != NULL, "%s", out);
+  cr_expect(strstr(out, "residual nodes, read from the cache in") != NULL, "%s", out);
+  /* off, by option or by the environment (the option wins over the environment) */
+  const char *off[2] = {"%s --no-cache", "DEMSPH_CACHE=off %s"};
+  for (int k = 0; k < 2; k++) {
+    snprintf(cmd, sizeof cmd, off[k], base);
+    cr_assert_eq(run_cmd(cmd, out, sizeof out), 0, "%s", out);
+    cr_expect(strstr(out, "caches        off") != NULL, "%s", out);
+    cr_expect(strstr(out, "residual nodes, built in") != NULL && strstr(out, "cache") == strstr(out, "caches  "),
+              "built, nothing said of a cache file: %s", out);
+  }
+  snprintf(cmd, sizeof cmd, "DEMSPH_CACHE=off %s --cache %s/c/sub", base, dir);
+  cr_assert_eq(run_cmd(cmd, out, sizeof out), 0, "%s", out);
+  cr_expect(strstr(out, "residual nodes, read from the cache in") != NULL, "--cache over the environment: %s", out);
+  snprintf(place, sizeof place, "%s/case", dir);
+  cr_expect_eq(count_files(place, ".gamma"), 0);
+  /* a directory that cannot be made; both options */
+  snprintf(cmd, sizeof cmd, "%s --cache %s/case/hydrostatic-mesh.yaml/c", base, dir);
+  cr_expect_eq(run_cmd(cmd, out, sizeof out), 4, "%s", out);
+  cr_expect(strstr(out, "demsph: --cache: ") != NULL && strstr(out, "cannot create directory") != NULL, "%s", out);
+  snprintf(cmd, sizeof cmd, "DEMSPH_CACHE=%s/case/hydrostatic-mesh.yaml/c %s", dir, base);
+  cr_expect_eq(run_cmd(cmd, out, sizeof out), 4, "%s", out);
+  cr_expect(strstr(out, "demsph: DEMSPH_CACHE: ") != NULL, "%s", out);
+  snprintf(cmd, sizeof cmd, "%s --cache %s/c --no-cache", base, dir);
+  cr_expect_eq(run_cmd(cmd, out, sizeof out), 1, "%s", out);
+  cr_expect(strstr(out, "--cache and --no-cache exclude each other") != NULL, "%s", out);
   remove_tree(dir);
 }
 

@@ -39,7 +39,7 @@ static void from_soup(struct geom_mesh *m, const struct test_soup *s) {
 
 static void sample(struct geom_mesh *m, double dx, double pad) {
   struct core_err err;
-  cr_assert_eq(geom_mesh_sample(m, dx, pad, 0, &err), CORE_OK, "%s", err.msg);
+  cr_assert_eq(geom_mesh_sample(m, dx, pad, NULL, &err), CORE_OK, "%s", err.msg);
 }
 
 /* A deterministic uniform number in [lo, hi) (no global state). */
@@ -478,7 +478,7 @@ static void cache_path(const struct geom_mesh *m, char *out, size_t cap) {
 static void read_and_sample(const char *stl, struct geom_mesh *m) {
   struct core_err err;
   cr_assert_eq(geom_mesh_read_stl(m, stl, 1.0, &err), CORE_OK, "%s", err.msg);
-  cr_assert_eq(geom_mesh_sample(m, 0.004, 0.01, 1, &err), CORE_OK, "%s", err.msg);
+  cr_assert_eq(geom_mesh_sample(m, 0.004, 0.01, m->source, &err), CORE_OK, "%s", err.msg);
 }
 
 static void expect_same_grid(const struct geom_mesh *a, const struct geom_mesh *b) {
@@ -541,7 +541,7 @@ Test(mesh_grid, cache_hit_and_rebuild) {
   /* other grid parameters: another file, the first one kept */
   struct core_err err;
   cr_assert_eq(geom_mesh_read_stl(&again, stl, 1.0, &err), CORE_OK, "%s", err.msg);
-  cr_assert_eq(geom_mesh_sample(&again, 0.005, 0.01, 1, &err), CORE_OK, "%s", err.msg);
+  cr_assert_eq(geom_mesh_sample(&again, 0.005, 0.01, again.source, &err), CORE_OK, "%s", err.msg);
   cr_expect_eq(again.from_cache, 0);
   cr_expect(strstr(again.cache_note, cache) == NULL, "a different grid shares the cache name");
   geom_mesh_free(&again);
@@ -558,11 +558,11 @@ Test(mesh_grid, too_coarse_is_refused) {
   struct geom_mesh m;
   from_soup(&m, &s);
   struct core_err err;
-  cr_assert_eq(geom_mesh_sample(&m, 0.005, 0.01, 0, &err), CORE_ERR_INPUT);
+  cr_assert_eq(geom_mesh_sample(&m, 0.005, 0.01, NULL, &err), CORE_ERR_INPUT);
   cr_log_info("%s", err.msg);
   cr_expect(strstr(err.msg, "test mesh: grid_dx = 0.005 m is too coarse at the ") == err.msg, "%s", err.msg);
   cr_expect(strstr(err.msg, "give a smaller grid_dx") != NULL, "%s", err.msg);
-  cr_expect_eq(geom_mesh_sample(&m, 0.0005, 0.002, 0, &err), CORE_OK, "%s", err.msg);
+  cr_expect_eq(geom_mesh_sample(&m, 0.0005, 0.002, NULL, &err), CORE_OK, "%s", err.msg);
   geom_mesh_free(&m);
   soup_free(&s);
 }

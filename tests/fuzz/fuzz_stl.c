@@ -44,7 +44,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (rc != CORE_OK && rc != CORE_ERR_INPUT) fuzz_fail(HARNESS, "geom_mesh_read_stl: unexpected status", err.msg);
   if (rc == CORE_OK) {
     if (!(m.n_tri > 0) || !(m.size > 0.0)) fuzz_fail(HARNESS, "an accepted mesh without triangles or size", m.source);
-    rc = geom_mesh_sample(&m, m.size / 16.0, 0.0, 0, &err);
+    rc = geom_mesh_sample(&m, m.size / 16.0, 0.0, NULL, &err);
     if (rc != CORE_OK && rc != CORE_ERR_INPUT && rc != CORE_ERR_MEMORY)
       fuzz_fail(HARNESS, "geom_mesh_sample: unexpected status", err.msg);
   }
