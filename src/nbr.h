@@ -63,6 +63,55 @@ static inline void nbr_strips(const struct nbr_grid *g, size_t c, uint32_t begin
     }
 }
 
+/* The distance along one axis from coordinate x to the cell [c0, c0 + cell]
+ * (0 inside), less margin (not below 0). */
+static inline double nbr_axis_gap(double c0, double cell, double x, double margin) {
+  const double below = c0 - x, above = x - (c0 + cell);
+  const double d = (below > above ? below : above) - margin;
+  return d > 0.0 ? d : 0.0;
+}
+
+/* nbr_strips cut to the cells within `radius` of the point x of cell c: a
+ * cell is kept where its box comes nearer to x than radius (each axis' gap
+ * less a margin of 1e-6 cells, far beyond round-off), and each row's strip
+ * runs from its first kept cell to its last (empty where none is). Only
+ * candidates that no filter r < radius could keep are dropped, the others
+ * keep their order, so the hits and their order are those of nbr_strips.
+ * For a support of one cell about a fifth of the 27 cells' candidates go:
+ * the corner rows beyond reach (a fifth of them) and the end cells of rows
+ * whose distance leaves too little of the support along x. */
+static inline void nbr_strips_near(const struct nbr_grid *g, size_t c, const double x[3], double radius,
+                                   uint32_t begin[9], uint32_t end[9]) {
+  const size_t row = (size_t)g->nc[0], plane = row * (size_t)g->nc[1];
+  const int cx = (int)(c % row), cy = (int)((c / row) % (size_t)g->nc[1]), cz = (int)(c / plane);
+  const double margin = 1e-6 * g->cell, r2 = radius * radius;
+  double gx[3], gy[3], gz[3];
+  for (int k = 0; k < 3; k++) {
+    gx[k] = nbr_axis_gap(g->lo[0] + (cx + k - 1) * g->cell, g->cell, x[0], margin);
+    gy[k] = nbr_axis_gap(g->lo[1] + (cy + k - 1) * g->cell, g->cell, x[1], margin);
+    gz[k] = nbr_axis_gap(g->lo[2] + (cz + k - 1) * g->cell, g->cell, x[2], margin);
+  }
+  int s = 0;
+  for (int dz = -1; dz <= 1; dz++)
+    for (int dy = -1; dy <= 1; dy++) {
+      const size_t mid = c + (size_t)((ptrdiff_t)dy * (ptrdiff_t)row + (ptrdiff_t)dz * (ptrdiff_t)plane);
+      const double left = r2 - (gy[dy + 1] * gy[dy + 1] + gz[dz + 1] * gz[dz + 1]);
+      int first = 2, last = -2; /* the kept cells of the row, relative to mid */
+      for (int k = -1; k <= 1; k++)
+        if (gx[k + 1] * gx[k + 1] < left) {
+          if (first > 1) first = k;
+          last = k;
+        }
+      if (last < first) {
+        begin[s] = end[s] = g->start[mid];
+      } else {
+        begin[s] = g->start[(size_t)((ptrdiff_t)mid + first)];
+        end[s] = g->start[(size_t)((ptrdiff_t)mid + last + 1)];
+      }
+      s++;
+    }
+}
+
 /* Bins the owned and ghost particles of p by cell and reorders p so that each
  * cell's particles are contiguous, keeping the previous relative order within a
  * cell (stable: the result does not depend on the thread count).

@@ -145,8 +145,9 @@ void sph_density_summation(const struct sph_params *prm, const struct nbr_grid *
 #pragma omp parallel for schedule(dynamic, 512)
   for (size_t a = 0; a < n; a++) {
     uint32_t begin[9], end[9];
-    nbr_strips(g, g->key[a], begin, end);
     const double xa = p->x[a], ya = p->y[a], za = p->z[a];
+    const double pa[3] = {xa, ya, za};
+    nbr_strips_near(g, g->key[a], pa, kern->support, begin, end);
     double sum = 0.0;
     for (int s = 0; s < 9; s++)
       for (uint32_t b = begin[s]; b < end[s]; b++) {
@@ -463,7 +464,8 @@ static inline __attribute__((always_inline)) void sweep(const struct sph_params 
 #pragma omp for schedule(dynamic, 256)
     for (size_t a = 0; a < n; a++) {
       uint32_t begin[9], end[9];
-      nbr_strips(g, g->key[a], begin, end);
+      const double xa[3] = {p->x[a], p->y[a], p->z[a]};
+      nbr_strips_near(g, g->key[a], xa, kern->support, begin, end);
       struct sph_iact_self self = {p->x[a], p->y[a], p->z[a], p->wx[a], p->wy[a], p->wz[a],
                                    p->dens_eval[a], xp[a], coupled ? p->eps[a] : 1.0,
                                    coupled ? rho_i[a] : p->dens_eval[a], 0.0, 0.0};

@@ -73,6 +73,59 @@ Test(nbr, strips_find_exactly_the_brute_force_pairs) {
   part_fluid_free(&p);
 }
 
+/* nbr_strips_near drops only candidates beyond the support: for every
+ * particle the hits (in order, not sorted) are exactly those of the whole
+ * 27 cells, and it must drop a real share of the candidates (the cut's
+ * geometry: for a support of one cell about a fifth, 20 % in this cloud; asked: a sixth). The
+ * support is both the cell (the sweep's case) and less than it. */
+Test(nbr, near_strips_keep_every_hit_in_order_and_drop_candidates) {
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.1, 0.07, 0.05};
+  const size_t n = 4000;
+  struct part_fluid p;
+  make_cloud(&p, n, lo, hi, 11);
+  struct nbr_grid g;
+  cr_assert_eq(nbr_grid_init(&g, lo, hi, 0.011, NULL), CORE_OK);
+  cr_assert_eq(nbr_sort_fluid(&g, &p), -1);
+  uint32_t *whole = malloc(n * sizeof *whole), *near = malloc(n * sizeof *near);
+  const double radii[2] = {g.cell, 0.7 * g.cell};
+  for (int r = 0; r < 2; r++) {
+    const double r2 = radii[r] * radii[r];
+    size_t cand_whole = 0, cand_near = 0, hits = 0;
+    for (size_t a = 0; a < n; a++) {
+      uint32_t b0[9], e0[9], b1[9], e1[9];
+      const double x[3] = {p.x[a], p.y[a], p.z[a]};
+      nbr_strips(&g, g.key[a], b0, e0);
+      nbr_strips_near(&g, g.key[a], x, radii[r], b1, e1);
+      size_t nw = 0, nn = 0;
+      for (int s = 0; s < 9; s++) {
+        cr_assert(b1[s] <= e1[s] && (b1[s] == e1[s] || (b1[s] >= b0[s] && e1[s] <= e0[s])),
+                  "a near strip lies inside its whole strip");
+        cand_whole += e0[s] - b0[s];
+        cand_near += e1[s] - b1[s];
+        for (uint32_t b = b0[s]; b < e0[s]; b++) {
+          const double dx = x[0] - p.x[b], dy = x[1] - p.y[b], dz = x[2] - p.z[b];
+          if (b != a && dx * dx + dy * dy + dz * dz < r2) whole[nw++] = b;
+        }
+        for (uint32_t b = b1[s]; b < e1[s]; b++) {
+          const double dx = x[0] - p.x[b], dy = x[1] - p.y[b], dz = x[2] - p.z[b];
+          if (b != a && dx * dx + dy * dy + dz * dz < r2) near[nn++] = b;
+        }
+      }
+      cr_assert_eq(nn, nw, "particle %zu: %zu hits in the near strips, %zu in the whole", a, nn, nw);
+      cr_assert_eq(memcmp(near, whole, nw * sizeof *near), 0, "particle %zu: the hits' order changed", a);
+      hits += nw;
+    }
+    cr_assert_gt(hits, n * 5, "the test must exercise many pairs (got %zu)", hits);
+    cr_log_info("radius %.2f cells: %zu of %zu candidates kept (%.1f %%)", radii[r] / g.cell, cand_near, cand_whole,
+                100.0 * (double)cand_near / (double)cand_whole);
+    cr_assert_lt((double)cand_near, (5.0 / 6.0) * (double)cand_whole, "too few candidates dropped");
+  }
+  free(whole);
+  free(near);
+  nbr_grid_free(&g);
+  part_fluid_free(&p);
+}
+
 Test(nbr, sort_is_stable_and_cells_are_contiguous) {
   const double lo[3] = {0, 0, 0}, hi[3] = {0.05, 0.05, 0.05};
   struct part_fluid p;
