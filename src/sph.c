@@ -373,6 +373,12 @@ sph_flush(const struct kernel *kern, const struct sph_iact_consts *k, const stru
     }
   for (size_t j = 0; j < m; j++) {
     const uint32_t b = h->idx[j];
+    /* the separation again from the index: the filter's own subtraction, so
+     * the same bits, and three fewer compressed stores per 8 candidates
+     * (about 5 candidates per hit) for three loads per hit */
+    h->dx[j] = self->x - p->x[b];
+    h->dy[j] = self->y - p->y[b];
+    h->dz[j] = self->z - p->z[b];
     h->mb[j] = p->mass[b];
     h->rhob[j] = p->dens_eval[b];
     h->xpb[j] = xp[b];
@@ -493,9 +499,6 @@ static inline __attribute__((always_inline)) void sweep(const struct sph_params 
           const __m256i vb = _mm256_add_epi32(_mm256_set1_epi32((int)b), step);
           const __mmask8 hit = (__mmask8)(_mm512_mask_cmp_pd_mask(live, r2, vs2, _CMP_LT_OQ) &
                                           _mm256_cmpneq_epi32_mask(vb, va));
-          _mm512_storeu_pd(hits.dx + m, _mm512_maskz_compress_pd(hit, dx));
-          _mm512_storeu_pd(hits.dy + m, _mm512_maskz_compress_pd(hit, dy));
-          _mm512_storeu_pd(hits.dz + m, _mm512_maskz_compress_pd(hit, dz));
           _mm512_storeu_pd(hits.r2 + m, _mm512_maskz_compress_pd(hit, r2));
           _mm256_storeu_si256((__m256i *)(void *)(hits.idx + m), _mm256_maskz_compress_epi32(hit, vb));
           m += (size_t)__builtin_popcount((unsigned)hit);
@@ -509,9 +512,6 @@ static inline __attribute__((always_inline)) void sweep(const struct sph_params 
         for (; b < end[st]; b++) {
           const double dx = self.x - px[b], dy = self.y - py[b], dz = self.z - pz[b];
           const double r2 = dx * dx + dy * dy + dz * dz;
-          hits.dx[m] = dx;
-          hits.dy[m] = dy;
-          hits.dz[m] = dz;
           hits.r2[m] = r2;
           hits.idx[m] = b;
           m += (size_t)((r2 < supp2) & (b != a));
