@@ -62,6 +62,13 @@ void *core_realloc(void *p, size_t bytes) {
   return q;
 }
 
+void *core_alloc_lines(size_t bytes) {
+  const size_t whole = (bytes + 63) / 64 * 64;
+  void *p = aligned_alloc(64, whole ? whole : 64);
+  if (!p) core_fatal(__FILE__, __func__, __LINE__, "out of memory allocating %zu bytes", whole);
+  return p;
+}
+
 double core_time(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);

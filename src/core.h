@@ -49,6 +49,9 @@ _Noreturn void core_fatal(const char *file, const char *func, int line, const ch
 void *core_alloc(size_t bytes);
 void *core_calloc(size_t n, size_t size);
 void *core_realloc(void *p, size_t bytes);
+/* bytes (rounded up to whole 64-byte lines) on a 64-byte boundary, for
+ * records that SIMD loads read whole; free() releases it. */
+void *core_alloc_lines(size_t bytes);
 
 /* Wall-clock seconds since an arbitrary epoch (monotonic). */
 double core_time(void);

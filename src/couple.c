@@ -8,7 +8,7 @@
 #include "couple_iact.h"
 
 static const double PI = 3.14159265358979323846;
-_Static_assert(COUPLE_LREC == 8 && COUPLE_BREC == 4, "the gathers' transposes (couple_iact.h) take 8 and 4 fields");
+_Static_assert(COUPLE_LREC == 8 && COUPLE_BREC == 4, "the gathers' transposes (core_simd.h) take 8 and 4 fields");
 
 const char *couple_drag_name(enum couple_drag d) {
   switch (d) {
@@ -344,7 +344,7 @@ static inline __attribute__((always_inline)) void shepard_lanes(const struct she
   const double *restrict rec = x->c->lrec, *restrict mvg = x->c->mvg;
   double r[COUPLE_LREC][COUPLE_BUF + COUPLE_LANES], mv[COUPLE_BUF + COUPLE_LANES];
 #if COUPLE_AVX512
-  for (size_t j = 0; j < mp; j += COUPLE_LANES) couple_transpose8(rec, h->idx + j, &r[0][j], COUPLE_BUF + COUPLE_LANES);
+  for (size_t j = 0; j < mp; j += COUPLE_LANES) core_transpose8x8(rec, h->idx + j, &r[0][j], COUPLE_BUF + COUPLE_LANES);
 #else
   for (size_t j = 0; j < mp; j++) {
     const double *ra = rec + COUPLE_LREC * (size_t)h->idx[j];
@@ -510,7 +510,7 @@ static void drag_flush(void *ctx, struct couple_hits *h, size_t m) {
   const double *restrict rec = x->c->brec;
   double r[COUPLE_BREC][COUPLE_BUF + COUPLE_LANES];
 #if COUPLE_AVX512
-  for (size_t j = 0; j < mp; j += COUPLE_LANES) couple_transpose4(rec, h->idx + j, &r[0][j], COUPLE_BUF + COUPLE_LANES);
+  for (size_t j = 0; j < mp; j += COUPLE_LANES) core_transpose4x8(rec, h->idx + j, &r[0][j], COUPLE_BUF + COUPLE_LANES);
 #else
   for (size_t j = 0; j < mp; j++) {
     const double *ri = rec + COUPLE_BREC * (size_t)h->idx[j];

@@ -192,7 +192,7 @@ void sim_evaluate(struct sim *s) {
   }
   sph_pressure(&s->sph, p);
   if (s->coupled) sim_couple_forces(s);
-  sph_forces(&s->sph, &s->grid, p, s->coupled ? s->sph_work : s->grid.scratch, &s->ext);
+  sph_forces(&s->sph, &s->grid, p, s->sph_work, &s->ext);
 }
 
 double sim_dt_from_limits(struct sim *s) {
@@ -469,6 +469,7 @@ int sim_setup_reporting(struct sim *s, const struct config_case *cfg,
     for (size_t a = 0; a < p->n; a++) p->eps[a] = 1.0;
 
   if ((rc = nbr_grid_init(&s->grid, s->domain_lo, s->domain_hi, s->sph.kern.support, err))) return rc;
+  s->sph_work = core_alloc_lines(SPH_WORK_PER_PARTICLE(s->coupled) * s->fluid.cap * sizeof(double));
   if (s->coupled && (rc = sim_couple_setup(s, err))) return rc;
   sim_set_initial_density(s);
 
@@ -484,6 +485,7 @@ const struct geom *sim_liquid_walls(const struct sim *s) { return &s->walls_run;
 
 void sim_free(struct sim *s) {
   if (s->coupled) sim_couple_free(s);
+  free(s->sph_work);
   free(s->fluid_starts);
   sim_grains_free(s);
   geom_free(&s->walls_run);
@@ -506,7 +508,8 @@ size_t sim_bytes(const struct sim *s) {
   const size_t liquid_each = PART_FLUID_BYTES_HELD(s->fluid.grain_fields, s->fluid.wall_motion_fields);
   return mesh_bytes(s) + s->fluid.cap * liquid_each + nbr_grid_bytes(&s->grid) +
          geom_gamma_bytes(&s->gamma) + s->solid.cap * PART_SOLID_BYTES + (s->has_grains ? dem_bytes(&s->dem) : 0) +
-         (s->coupled ? couple_bytes(&s->couple) + geom_gamma_bytes(&s->gamma_v) + 2 * s->fluid.cap * 8 : 0);
+         SPH_WORK_PER_PARTICLE(s->coupled) * s->fluid.cap * 8 +
+         (s->coupled ? couple_bytes(&s->couple) + geom_gamma_bytes(&s->gamma_v) : 0);
 }
 
 const char *sim_phase_name(enum sim_phase ph) {

@@ -111,7 +111,7 @@ struct sim {
   int coupled;                /* 1: the case has both */
   struct couple couple;
   struct geom_gamma gamma_v;  /* γ of the region the grains' centres fill (walls offset by the gap), h_c: the voidage's normalisation */
-  double *sph_work;           /* 2 doubles per liquid particle: scratch of the coupled sweep */
+  double *sph_work;           /* SPH_WORK_PER_PARTICLE doubles per liquid particle: the sweep's records */
   size_t *fluid_starts;       /* ids of each liquid region's first particle (n_regions + 1) */
   int64_t dem_substeps;       /* grain sub-steps in the last step */
   int grains_held;            /* 1: the grains do not move (the liquid's settling stage) */

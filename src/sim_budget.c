@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "dem.h"
+#include "sph.h"
 #include "part.h"
 
 static const double PI = 3.14159265358979323846;
@@ -51,7 +52,8 @@ static double grid_cells(const double lo[3], const double hi[3], double cell) {
 
 /* The liquid's lattice: sim.c places every region's particles on the lattice
  * of its box clipped to the domain; per particle the store, the neighbour
- * grid's key, permutation and scratch, and with grains the coupling's arrays. */
+ * grid's key, permutation and scratch, the sweep's records, and with grains
+ * the coupling's arrays. */
 static void liquid_terms(const struct config_case *c, const double lo[3], const double hi[3], struct sim_budget *b) {
   const struct config_fluid *fl = &c->fluid;
   double n = 0.0;
@@ -62,7 +64,7 @@ static void liquid_terms(const struct config_case *c, const double lo[3], const 
          lattice_points(rlo[2], rhi[2], fl->dx);
   }
   const double each = PART_FLUID_BYTES_HELD(c->grains.present, geom_motion_any(&c->walls)) + 16.0 +
-                      (c->grains.present ? 2 * 8 + 11 * 8 : 0.0);
+                      8.0 * SPH_WORK_PER_PARTICLE(c->grains.present) + (c->grains.present ? 11 * 8 : 0.0);
   add_term(b, n, each, "liquid particles", "fluid.dx", "give a larger fluid.dx");
 }
 

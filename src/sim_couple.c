@@ -79,7 +79,6 @@ int sim_couple_setup(struct sim *s, struct core_err *err) {
   if ((rc = sim_build_gamma(s, &s->gamma_v, &s->walls_run, &par.kern, gdx,
                             cfg->coupling.wall_gap * mean_radius(&s->solid), "the voidage's gamma grid", err)))
     return rc;
-  s->sph_work = core_alloc(2 * s->fluid.cap * sizeof(double));
   sim_couple_voidage(s);
   return CORE_OK;
 }
@@ -87,8 +86,6 @@ int sim_couple_setup(struct sim *s, struct core_err *err) {
 void sim_couple_free(struct sim *s) {
   couple_free(&s->couple);
   geom_gamma_free(&s->gamma_v);
-  free(s->sph_work);
-  s->sph_work = NULL;
 }
 
 void sim_couple_voidage(struct sim *s) {

@@ -81,9 +81,12 @@ struct sph_extremes {
 
 /* The pair sweep: a, dn/dt and neighbour counts of owned particles, from
  * positions, evaluation velocities w, evaluation densities and pressures of
- * all particles (and their voidage when prm->coupled). `work` holds p->n
- * doubles of scratch (2 p->n when coupled). Deterministic: every
- * particle gathers its own sums in cell order. */
+ * all particles (and their voidage when prm->coupled). `work` holds
+ * SPH_WORK_PER_PARTICLE(prm->coupled) p->n doubles of scratch, 64-byte
+ * aligned (the sweep's 32-byte records of the neighbours, then with grains
+ * their intrinsic densities). Deterministic: every particle gathers
+ * its own sums in cell order. */
+#define SPH_WORK_PER_PARTICLE(coupled) (4 + ((coupled) ? 1 : 0))
 void sph_forces(const struct sph_params *prm, const struct nbr_grid *g, struct part_fluid *p, double *work,
                 struct sph_extremes *ext);
 
