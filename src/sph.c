@@ -181,7 +181,15 @@ static inline double wall_viscosity(const struct sph_params *prm, double phi) {
 /* Hydrostatic density as a function of q = g·Δx about density ρ:
  * dρ/dq = ρ/c² = k1 with c² = c0² (ρ/ρ0)^(γ−1), and d²ρ/dq² = (2 − γ) k1²/ρ. */
 static void hydrostatic_expansion(const struct sph_params *prm, double rho, double *k1, double *k2) {
-  const double c2 = prm->c0 * prm->c0 * pow(rho / prm->rho0, prm->eos_gamma - 1.0);
+  const double r = rho / prm->rho0;
+  double rg1; /* (ρ/ρ0)^(γ−1): three products for the default γ = 7 (pow took 3 % of a step) */
+  if (prm->eos_gamma == 7.0) {
+    const double r2 = r * r;
+    rg1 = r2 * r2 * r2;
+  } else {
+    rg1 = pow(r, prm->eos_gamma - 1.0);
+  }
+  const double c2 = prm->c0 * prm->c0 * rg1;
   *k1 = rho / c2;
   *k2 = (2.0 - prm->eos_gamma) * (*k1) * (*k1) / rho;
 }
