@@ -10,14 +10,6 @@
 #include "core_simd.h"
 #include "nbr.h"
 
-/* Distance from x to the cell [c0, c0 + cell] along one axis, less the
- * margin, and >= 0 (selects, not fmax: that is a call where NaN counts). */
-static inline double couple_row_gap(double c0, double cell, double x, double margin) {
-  const double below = c0 - x, above = x - (c0 + cell);
-  double d = below > above ? below : above;
-  d -= margin;
-  return d > 0.0 ? d : 0.0;
-}
 
 /* Strips of the cell rows that hold every point within `radius` of x: for
  * each (cy, cz) one contiguous range [begin, end) of a CSR over the grid's
@@ -40,12 +32,12 @@ static inline int couple_strips(const struct nbr_grid *g, const uint32_t *start,
   const double margin = 1e-6 * g->cell, r2 = radius * radius;
   int n = 0, nr = 0;
   for (int cz = lo[2]; cz <= hi[2]; cz++) {
-    const double dz = couple_row_gap(g->lo[2] + cz * g->cell, g->cell, x[2], margin);
+    const double dz = nbr_axis_gap(g->lo[2] + cz * g->cell, g->cell, x[2], margin);
     for (int cy = lo[1]; cy <= hi[1] && n < max; cy++) {
       const int r0[3] = {lo[0], cy, cz}, r1[3] = {hi[0], cy, cz};
       if (start[nbr_cell_index(g, r1) + 1] == start[nbr_cell_index(g, r0)]) continue; /* an empty row */
       nr++;
-      const double dy = couple_row_gap(g->lo[1] + cy * g->cell, g->cell, x[1], margin);
+      const double dy = nbr_axis_gap(g->lo[1] + cy * g->cell, g->cell, x[1], margin);
       const double left = r2 - (dy * dy + dz * dz);
       if (!(left > 0.0)) continue; /* the whole row is beyond the support */
       const double rx = sqrt(left) + margin;

@@ -64,7 +64,8 @@ static inline void nbr_strips(const struct nbr_grid *g, size_t c, uint32_t begin
 }
 
 /* The distance along one axis from coordinate x to the cell [c0, c0 + cell]
- * (0 inside), less margin (not below 0). */
+ * (0 inside), less margin (not below 0; selects, not fmax: that is a call
+ * where NaN counts). Shared by the liquid's strips and the coupling's. */
 static inline double nbr_axis_gap(double c0, double cell, double x, double margin) {
   const double below = c0 - x, above = x - (c0 + cell);
   const double d = (below > above ? below : above) - margin;
