@@ -96,10 +96,7 @@ size_t couple_bytes(const struct couple *c) {
  * contents are not kept: the records are rebuilt at every evaluation. */
 static double *realloc_lines(double *old, size_t n) {
   free(old);
-  const size_t bytes = (n * sizeof(double) + 63) / 64 * 64;
-  void *q = aligned_alloc(64, bytes ? bytes : 64);
-  if (!q) core_fatal(__FILE__, __func__, __LINE__, "out of memory allocating %zu bytes", bytes);
-  return q;
+  return core_alloc_lines(n * sizeof(double));
 }
 
 static void reserve_grains(struct couple *c, size_t n) {

@@ -23,10 +23,7 @@ static void *grow(void *p, size_t need, size_t *cap, size_t size) {
 /* n doubles aligned to cache lines, in place of p (whose contents are not kept). */
 static double *alloc_lines(double *p, size_t n) {
   free(p);
-  const size_t bytes = (n * sizeof(double) + 63) / 64 * 64;
-  double *q = aligned_alloc(64, bytes ? bytes : 64);
-  CORE_ASSERT(q != NULL);
-  return q;
+  return core_alloc_lines(n * sizeof(double));
 }
 
 /* Per-grain scratch (cell keys, order, permutation, counts) for n grains. */

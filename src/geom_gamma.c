@@ -1007,24 +1007,6 @@ static void general_grid(struct geom_gamma *gg, const struct geom *walls, const 
 /* The build of one body's walls (pg: its share of the progress). */
 static int build_body(struct geom_gamma *gg, const struct geom *walls, const struct kernel *k, double grid_dx,
                       const double lo[3], const double hi[3], double offset, int flags, const char *cache,
-                      const struct gamma_progress *pg, struct core_err *err);
-
-const char *geom_gamma_origin(const struct geom_gamma *gg) {
-  const int built = gg->cache_written + gg->cache_failed;
-  return !gg->cache_read ? "built" : built ? "built and read from the cache" : "read from the cache";
-}
-
-int geom_gamma_build_opts(struct geom_gamma *gg, const struct geom *walls, const struct kernel *k, double grid_dx,
-                          const double lo[3], const double hi[3], double offset, const struct geom_gamma_opts *o,
-                          struct core_err *err) {
-  const struct geom_gamma_opts none = {0, NULL, NULL, NULL};
-  if (!o) o = &none;
-  const struct gamma_progress pg = {o->progress, o->progress_ctx, 0, 1};
-  return build_body(gg, walls, k, grid_dx, lo, hi, offset, o->flags, o->cache_prefix, &pg, err);
-}
-
-static int build_body(struct geom_gamma *gg, const struct geom *walls, const struct kernel *k, double grid_dx,
-                      const double lo[3], const double hi[3], double offset, int flags, const char *cache,
                       const struct gamma_progress *pg, struct core_err *err) {
   double t0 = core_time();
   memset(gg, 0, sizeof *gg);
@@ -1070,6 +1052,20 @@ static int build_body(struct geom_gamma *gg, const struct geom *walls, const str
   }
   gg->build_seconds = core_time() - t0;
   return CORE_OK;
+}
+
+const char *geom_gamma_origin(const struct geom_gamma *gg) {
+  const int built = gg->cache_written + gg->cache_failed;
+  return !gg->cache_read ? "built" : built ? "built and read from the cache" : "read from the cache";
+}
+
+int geom_gamma_build_opts(struct geom_gamma *gg, const struct geom *walls, const struct kernel *k, double grid_dx,
+                          const double lo[3], const double hi[3], double offset, const struct geom_gamma_opts *o,
+                          struct core_err *err) {
+  const struct geom_gamma_opts none = {0, NULL, NULL, NULL};
+  if (!o) o = &none;
+  const struct gamma_progress pg = {o->progress, o->progress_ctx, 0, 1};
+  return build_body(gg, walls, k, grid_dx, lo, hi, offset, o->flags, o->cache_prefix, &pg, err);
 }
 
 /* The objects grouped by body (the same motion; the static ones together):

@@ -110,11 +110,12 @@ size_t sph_wall_guard(const struct sph_params *prm, const struct geom_gamma *gg,
   return clamped;
 }
 
+/* r^gamma; products for the default γ = 7 of the EOS and its γ − 1 = 6 of
+ * the hydrostatic expansion (pow took 3 % of a step). */
 static inline double ratio_pow(double r, double gamma) {
-  if (gamma == 7.0) {
-    const double r2 = r * r, r4 = r2 * r2;
-    return r4 * r2 * r;
-  }
+  const double r2 = r * r, r4 = r2 * r2;
+  if (gamma == 7.0) return r4 * r2 * r;
+  if (gamma == 6.0) return r4 * r2;
   return pow(r, gamma);
 }
 
@@ -181,15 +182,7 @@ static inline double wall_viscosity(const struct sph_params *prm, double phi) {
 /* Hydrostatic density as a function of q = g·Δx about density ρ:
  * dρ/dq = ρ/c² = k1 with c² = c0² (ρ/ρ0)^(γ−1), and d²ρ/dq² = (2 − γ) k1²/ρ. */
 static void hydrostatic_expansion(const struct sph_params *prm, double rho, double *k1, double *k2) {
-  const double r = rho / prm->rho0;
-  double rg1; /* (ρ/ρ0)^(γ−1): three products for the default γ = 7 (pow took 3 % of a step) */
-  if (prm->eos_gamma == 7.0) {
-    const double r2 = r * r;
-    rg1 = r2 * r2 * r2;
-  } else {
-    rg1 = pow(r, prm->eos_gamma - 1.0);
-  }
-  const double c2 = prm->c0 * prm->c0 * rg1;
+  const double c2 = prm->c0 * prm->c0 * ratio_pow(rho / prm->rho0, prm->eos_gamma - 1.0);
   *k1 = rho / c2;
   *k2 = (2.0 - prm->eos_gamma) * (*k1) * (*k1) / rho;
 }
@@ -480,12 +473,9 @@ static inline __attribute__((always_inline)) void sweep(const struct sph_params 
   /* every particle's record (X = εp/n², p/ρ² without grains, and w) and
    * intrinsic density ρ = n/ε, so the pair loop has no division for them */
   double *restrict rec = work, *rho_i = coupled ? work + SPH_REC * n_all : NULL;
-  if (coupled) {
-#pragma omp parallel for schedule(static)
-    for (size_t b = 0; b < n_all; b++) rho_i[b] = p->dens_eval[b] / p->eps[b];
-  }
 #pragma omp parallel for schedule(static)
   for (size_t b = 0; b < n_all; b++) {
+    if (coupled) rho_i[b] = p->dens_eval[b] / p->eps[b];
     double *r = rec + SPH_REC * b;
     r[0] = (coupled ? p->eps[b] : 1.0) * p->pres[b] / (p->dens_eval[b] * p->dens_eval[b]);
     r[1] = p->wx[b];
