@@ -137,9 +137,9 @@ int geom_mesh_read_stl(struct geom_mesh *m, const char *path, double scale, stru
  * a cache_prefix (and a mesh read from a file), the grid is first looked for
  * in "<cache_prefix>.<key>.sdf" (key: XXH64 of the mesh, the grid's layout
  * and the format version; header, size and checksum verified) and written
- * there after a build; NULL: no cache. Then refuses a grid too coarse for the mesh: |φ| > dx/2 at
- * a vertex or triangle centre, or a gradient pointing out of the mesh at a
- * centre (a part thinner than dx). */
+ * there after a build; NULL: no cache. Then refuses a grid too coarse for
+ * the mesh: |φ| > dx/2 at a vertex or triangle centre, or a gradient
+ * pointing out of the mesh at a centre (a part thinner than dx). */
 int geom_mesh_sample(struct geom_mesh *m, double dx, double pad, const char *cache_prefix, struct core_err *err);
 /* The exact signed distance (> 0 inside) from the triangles; grad (may be
  * NULL) receives its gradient. For tests and the grid; slow. */

@@ -310,7 +310,7 @@ static void print_settle_until(const struct config_case *c, const char *sep) {
 }
 
 /* A γ grid's line: its size, and whether it was built or read from the
- * cache next to the case file (then the cache's note below it). */
+ * cache (config_cache_prefix: next to the case file by default; then the cache's note below it). */
 static void print_check_gamma(const char *label, const struct geom_gamma *gg, const char *template_note) {
   printf("%-13s %zu residual nodes%s, %s in %.2f s\n", label, gg->n_residual_nodes, gg->corner ? template_note : "",
          geom_gamma_origin(gg), gg->build_seconds);

@@ -449,9 +449,10 @@ int sim_setup_reporting(struct sim *s, const struct config_case *cfg,
    * settling only. The γ grid first: its build flags every node of the
    * walls' box (2 B each: 17 MB for the benchmark's channel at 0.4 h), and
    * done before the liquid's store exists that never adds to the store's
-   * peak. A general grid is kept next to the case file for the next run
-   * (sim_build_gamma): the rays of a meshed or curved container take
-   * seconds to tens of seconds. */
+   * peak. A general grid is kept in the cache (next to the case file, or
+   * where --cache / DEMSPH_CACHE say) for the next run (sim_build_gamma):
+   * the rays of a meshed or curved container take seconds to tens of
+   * seconds. */
   const struct geom *walls = sim_liquid_walls(s);
   const double gdx = cfg->fluid.gamma_grid_dx == 0.0 ? GEOM_GAMMA_DX_PER_H * h : cfg->fluid.gamma_grid_dx;
   if ((rc = sim_build_gamma(s, &s->gamma, walls, &s->sph.kern, gdx > 0 ? gdx : 0.0, 0.0, "the liquid's gamma grid",

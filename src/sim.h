@@ -149,7 +149,7 @@ int sim_setup(struct sim *s, const struct config_case *cfg, struct core_err *err
 int sim_setup_reporting(struct sim *s, const struct config_case *cfg,
                         void (*progress)(void *ctx, const char *what, double done), void *ctx, struct core_err *err);
 /* Builds one of the run's γ grids (the liquid's, the voidage's) over the
- * domain box: the general grid kept next to the case file
+ * domain box: the general grid kept in the cache (config_cache_prefix)
  * (geom_gamma_build_opts), its integration reported as `what`. */
 int sim_build_gamma(const struct sim *s, struct geom_gamma *gg, const struct geom *walls, const struct kernel *k,
                     double grid_dx, double offset, const char *what, struct core_err *err);

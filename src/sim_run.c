@@ -385,7 +385,7 @@ static void log_rest(const struct sim *s, struct run_out *o) {
 }
 
 /* The γ grid's size and how it was made: built, or read from the cache
- * next to the case file (geom_gamma_build_opts), with the cache's note. */
+ * (next to the case file by default, config_cache_prefix; geom_gamma_build_opts), with the cache's note. */
 static void log_gamma(struct run_out *o, const char *what, const struct geom_gamma *gg) {
   run_log(o, "%s: residual grid %zu nodes%s, %s in %.2f s", what, gg->n_residual_nodes,
           gg->corner ? " (box template)" : "", geom_gamma_origin(gg), gg->build_seconds);
