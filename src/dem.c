@@ -335,6 +335,13 @@ static inline int find_slot(const int64_t *sw, unsigned occ, int64_t key) {
  * after all blocks (sum_block). A contact's arithmetic does not depend on the
  * batch it falls in, so results are independent of how the grains are split
  * into batches and threads. */
+/* The fields of a grain's record (DEM_REC doubles, two cache lines; rec_write
+ * below): position, radius, half-step velocity and spin, predicted velocity
+ * and spin. (Putting v, ω and r in the first line, the only one the second
+ * half kick reads, was measured no faster: docs/performance.md.) */
+enum { REC_X = 0, REC_Y = 1, REC_Z = 2, REC_RAD = 3, REC_V = 4, REC_W = 7, REC_VP = 10, REC_WP = 13 };
+_Static_assert(REC_WP + 3 == DEM_REC, "the record's fields fill it");
+
 #define DEM_BATCH 64                       /* contacts per batch */
 #define DEM_GRAIN_MAX (PART_SOLID_SLOTS + 1) /* contacts kept per grain (one more is a fault) */
 #define DEM_HIT_MAX 64                       /* list entries tested at a time */
@@ -426,7 +433,7 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
   const uint32_t *restrict pj = w->pair_j;
   uint8_t *restrict ptouch = w->pair_touch;
   const double *restrict ri_ = rec + DEM_REC * i;
-  const double xi = ri_[0], yi = ri_[1], zi = ri_[2], ri = ri_[3];
+  const double xi = ri_[REC_X], yi = ri_[REC_Y], zi = ri_[REC_Z], ri = ri_[REC_RAD];
   const double mi = s->mass[i];
   const int mati = s->mat[i];
   (void)model; /* every model gathers the same operands */
@@ -465,14 +472,14 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
     for (uint32_t k = k0c; k < k1c; k++) {
       const uint32_t j = pj[k] & ~DEM_PAIR_LOCAL;
       const double *restrict rj_ = rec + DEM_REC * (size_t)j;
-      double dx = xi - rj_[0], dy = yi - rj_[1], dz = zi - rj_[2];
+      double dx = xi - rj_[REC_X], dy = yi - rj_[REC_Y], dz = zi - rj_[REC_Z];
       if (j >= nl) { /* a ghost: its record holds the owner's position, the image is shifted */
         const double *sh = gsh + 3 * (size_t)(j - nl);
         dx -= sh[0];
         dy -= sh[1];
         dz -= sh[2];
       }
-      const double rs = ri + rj_[3];
+      const double rs = ri + rj_[REC_RAD];
       hit[nh] = k;
       hx[nh] = dx;
       hy[nh] = dy;
@@ -489,36 +496,36 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
         continue;
       }
       const double *restrict rj_ = rec + DEM_REC * (size_t)j;
-      const double rj = rj_[3];
+      const double rj = rj_[REC_RAD];
       b->nx[c] = hx[h];
       b->ny[c] = hy[h];
       b->nz[c] = hz[h];
       b->delta[c] = ri + rj;
       b->rmin[c] = ri < rj ? ri : rj;
       b->wall[c] = 0.0;
-      b->dvx[c] = ri_[4] - rj_[4];
-      b->dvy[c] = ri_[5] - rj_[5];
-      b->dvz[c] = ri_[6] - rj_[6];
-      b->wsx[c] = ri * ri_[7] + rj * rj_[7];
-      b->wsy[c] = ri * ri_[8] + rj * rj_[8];
-      b->wsz[c] = ri * ri_[9] + rj * rj_[9];
-      b->dpx[c] = ri_[10] - rj_[10];
-      b->dpy[c] = ri_[11] - rj_[11];
-      b->dpz[c] = ri_[12] - rj_[12];
-      b->usx[c] = ri * ri_[13] + rj * rj_[13];
-      b->usy[c] = ri * ri_[14] + rj * rj_[14];
-      b->usz[c] = ri * ri_[15] + rj * rj_[15];
+      b->dvx[c] = ri_[REC_V] - rj_[REC_V];
+      b->dvy[c] = ri_[REC_V + 1] - rj_[REC_V + 1];
+      b->dvz[c] = ri_[REC_V + 2] - rj_[REC_V + 2];
+      b->wsx[c] = ri * ri_[REC_W] + rj * rj_[REC_W];
+      b->wsy[c] = ri * ri_[REC_W + 1] + rj * rj_[REC_W + 1];
+      b->wsz[c] = ri * ri_[REC_W + 2] + rj * rj_[REC_W + 2];
+      b->dpx[c] = ri_[REC_VP] - rj_[REC_VP];
+      b->dpy[c] = ri_[REC_VP + 1] - rj_[REC_VP + 1];
+      b->dpz[c] = ri_[REC_VP + 2] - rj_[REC_VP + 2];
+      b->usx[c] = ri * ri_[REC_WP] + rj * rj_[REC_WP];
+      b->usy[c] = ri * ri_[REC_WP + 1] + rj * rj_[REC_WP + 1];
+      b->usz[c] = ri * ri_[REC_WP + 2] + rj * rj_[REC_WP + 2];
       b->ma[c] = mi; /* the batch makes m* = m_i m_j/(m_i + m_j), R* likewise */
       b->mb[c] = s->mass[j];
       b->ra[c] = ri;
       b->rb[c] = rj;
       if (rolling) {
-        b->wx[c] = ri_[13] - rj_[13];
-        b->wy[c] = ri_[14] - rj_[14];
-        b->wz[c] = ri_[15] - rj_[15];
-        b->hwx[c] = ri_[7] - rj_[7];
-        b->hwy[c] = ri_[8] - rj_[8];
-        b->hwz[c] = ri_[9] - rj_[9];
+        b->wx[c] = ri_[REC_WP] - rj_[REC_WP];
+        b->wy[c] = ri_[REC_WP + 1] - rj_[REC_WP + 1];
+        b->wz[c] = ri_[REC_WP + 2] - rj_[REC_WP + 2];
+        b->hwx[c] = ri_[REC_W] - rj_[REC_W];
+        b->hwy[c] = ri_[REC_W + 1] - rj_[REC_W + 1];
+        b->hwz[c] = ri_[REC_W + 2] - rj_[REC_W + 2];
         b->inv_i[c] = 1.0 / s->inertia[i] + 1.0 / s->inertia[j];
       }
       const int matj = s->mat[j];
@@ -585,29 +592,29 @@ DEM_INLINE void gather_grain(struct dem *d, const struct part_solid *s, const st
       b->rmin[c] = ri;
       b->wall[c] = 1.0;
       b->dist[c] = dist;
-      b->dvx[c] = ri_[4] - vwx;
-      b->dvy[c] = ri_[5] - vwy;
-      b->dvz[c] = ri_[6] - vwz;
-      b->wsx[c] = ri * ri_[7];
-      b->wsy[c] = ri * ri_[8];
-      b->wsz[c] = ri * ri_[9];
-      b->dpx[c] = ri_[10] - vwx;
-      b->dpy[c] = ri_[11] - vwy;
-      b->dpz[c] = ri_[12] - vwz;
-      b->usx[c] = ri * ri_[13];
-      b->usy[c] = ri * ri_[14];
-      b->usz[c] = ri * ri_[15];
+      b->dvx[c] = ri_[REC_V] - vwx;
+      b->dvy[c] = ri_[REC_V + 1] - vwy;
+      b->dvz[c] = ri_[REC_V + 2] - vwz;
+      b->wsx[c] = ri * ri_[REC_W];
+      b->wsy[c] = ri * ri_[REC_W + 1];
+      b->wsz[c] = ri * ri_[REC_W + 2];
+      b->dpx[c] = ri_[REC_VP] - vwx;
+      b->dpy[c] = ri_[REC_VP + 1] - vwy;
+      b->dpz[c] = ri_[REC_VP + 2] - vwz;
+      b->usx[c] = ri * ri_[REC_WP];
+      b->usy[c] = ri * ri_[REC_WP + 1];
+      b->usz[c] = ri * ri_[REC_WP + 2];
       b->ma[c] = mi; /* m* = m_i, R* = r_i for a wall (mb, rb unused) */
       b->mb[c] = 1.0;
       b->ra[c] = ri;
       b->rb[c] = 1.0;
       if (rolling) {
-        b->wx[c] = ri_[13] - owx;
-        b->wy[c] = ri_[14] - owy;
-        b->wz[c] = ri_[15] - owz;
-        b->hwx[c] = ri_[7] - owx;
-        b->hwy[c] = ri_[8] - owy;
-        b->hwz[c] = ri_[9] - owz;
+        b->wx[c] = ri_[REC_WP] - owx;
+        b->wy[c] = ri_[REC_WP + 1] - owy;
+        b->wz[c] = ri_[REC_WP + 2] - owz;
+        b->hwx[c] = ri_[REC_W] - owx;
+        b->hwy[c] = ri_[REC_W + 1] - owy;
+        b->hwz[c] = ri_[REC_W + 2] - owz;
         b->inv_i[c] = 1.0 / s->inertia[i];
       }
       batch_coef(b, c, &w->coef_wall[mati * nw + fc->object]);
@@ -723,7 +730,7 @@ DEM_INLINE void batch_store(struct dem *d, struct part_solid *s, const struct ba
   for (size_t g = 0; g < b->n_grain; g++) {
     const size_t i = b->grain0 + g, gi = i - b->block0;
     const double *r = w->rec + DEM_REC * i; /* in cache: the gather read it */
-    const double xi = r[0], yi = r[1], zi = r[2], ri = r[3];
+    const double xi = r[REC_X], yi = r[REC_Y], zi = r[REC_Z], ri = r[REC_RAD];
     int64_t *restrict sw = s->slot_with + i * K;
     double *restrict ssx = s->slot_sx + i * K, *restrict ssy = s->slot_sy + i * K, *restrict ssz = s->slot_sz + i * K;
     double *restrict srx = s->slot_rx + i * K, *restrict sry = s->slot_ry + i * K, *restrict srz = s->slot_rz + i * K;
@@ -970,7 +977,7 @@ DEM_INLINE void sum_block(struct dem *d, struct part_solid *s, double kick, size
       }
     }
     const double *r = w->rec + DEM_REC * i;
-    const double ri = r[3], mi = s->mass[i];
+    const double ri = r[REC_RAD], mi = s->mass[i];
     double fx = s->fx[i], fy = s->fy[i], fz = s->fz[i];
     double tx = s->tx[i], ty = s->ty[i], tz = s->tz[i];
     int ntouch = s->n_contact[i];
@@ -1013,12 +1020,12 @@ DEM_INLINE void sum_block(struct dem *d, struct part_solid *s, double kick, size
     s->n_contact[i] = ntouch;
     if (kick > 0.0) {
       const double ka = kick / mi, kb = kick / s->inertia[i];
-      s->vx[i] = r[4] + fx * ka;
-      s->vy[i] = r[5] + fy * ka;
-      s->vz[i] = r[6] + fz * ka;
-      s->ox[i] = r[7] + tx * kb;
-      s->oy[i] = r[8] + ty * kb;
-      s->oz[i] = r[9] + tz * kb;
+      s->vx[i] = r[REC_V] + fx * ka;
+      s->vy[i] = r[REC_V + 1] + fy * ka;
+      s->vz[i] = r[REC_V + 2] + fz * ka;
+      s->ox[i] = r[REC_W] + tx * kb;
+      s->oy[i] = r[REC_W + 1] + ty * kb;
+      s->oz[i] = r[REC_W + 2] + tz * kb;
     }
     if (!isfinite(fx + fy + fz + tx + ty + tz) && B->fault_id < 0) {
       B->fault_id = s->id[i];
@@ -1099,28 +1106,28 @@ DEM_FORCE_LOOP(forces_hertz_rolling, DEM_HERTZ_MINDLIN, 1)
  * v_{n+1/2} + (dt/2) f_n/m it is O(dt²) (together with the dashpot weight in
  * dem_iact.h: within 0.6 % for e >= 0.3 at that step).
  *
- * The record of grain i (DEM_REC doubles, what its partners read): position,
- * radius, half-step velocity and spin, predicted velocity and spin. Ghosts
+ * The record of grain i (DEM_REC doubles, what its partners read; REC_*):
+ * position, radius, half-step velocity and spin, predicted velocity and spin. Ghosts
  * hold their owner's record (the position unshifted: the pair loop subtracts
  * the shift, so that both sides of a periodic pair form the same separation). */
 static inline void rec_write(double *restrict r, const struct part_solid *s, size_t i, double h) {
   const double a = h / s->mass[i], b = h / s->inertia[i];
-  r[0] = s->x[i];
-  r[1] = s->y[i];
-  r[2] = s->z[i];
-  r[3] = 0.5 * s->diam[i];
-  r[4] = s->vx[i];
-  r[5] = s->vy[i];
-  r[6] = s->vz[i];
-  r[7] = s->ox[i];
-  r[8] = s->oy[i];
-  r[9] = s->oz[i];
-  r[10] = s->vx[i] + s->fx[i] * a;
-  r[11] = s->vy[i] + s->fy[i] * a;
-  r[12] = s->vz[i] + s->fz[i] * a;
-  r[13] = s->ox[i] + s->tx[i] * b;
-  r[14] = s->oy[i] + s->ty[i] * b;
-  r[15] = s->oz[i] + s->tz[i] * b;
+  r[REC_X] = s->x[i];
+  r[REC_Y] = s->y[i];
+  r[REC_Z] = s->z[i];
+  r[REC_RAD] = 0.5 * s->diam[i];
+  r[REC_V] = s->vx[i];
+  r[REC_V + 1] = s->vy[i];
+  r[REC_V + 2] = s->vz[i];
+  r[REC_W] = s->ox[i];
+  r[REC_W + 1] = s->oy[i];
+  r[REC_W + 2] = s->oz[i];
+  r[REC_VP] = s->vx[i] + s->fx[i] * a;
+  r[REC_VP + 1] = s->vy[i] + s->fy[i] * a;
+  r[REC_VP + 2] = s->vz[i] + s->fz[i] * a;
+  r[REC_WP] = s->ox[i] + s->tx[i] * b;
+  r[REC_WP + 1] = s->oy[i] + s->ty[i] * b;
+  r[REC_WP + 2] = s->oz[i] + s->tz[i] * b;
 }
 
 static void rec_reserve(struct dem_work *w, size_t n) {
@@ -1354,22 +1361,22 @@ int dem_step(struct dem *d, struct part_solid *s, const struct geom *walls, doub
     s->y[i] = y;
     s->z[i] = z;
     double *restrict r = rec + DEM_REC * i;
-    r[0] = x;
-    r[1] = y;
-    r[2] = z;
-    r[3] = 0.5 * s->diam[i];
-    r[4] = vx;
-    r[5] = vy;
-    r[6] = vz;
-    r[7] = ox;
-    r[8] = oy;
-    r[9] = oz;
-    r[10] = vx + fx; /* predicted (as rec_write: v_{n+1/2} + h f_n/m) */
-    r[11] = vy + fy;
-    r[12] = vz + fz;
-    r[13] = ox + tx;
-    r[14] = oy + ty;
-    r[15] = oz + tz;
+    r[REC_X] = x;
+    r[REC_Y] = y;
+    r[REC_Z] = z;
+    r[REC_RAD] = 0.5 * s->diam[i];
+    r[REC_V] = vx;
+    r[REC_V + 1] = vy;
+    r[REC_V + 2] = vz;
+    r[REC_W] = ox;
+    r[REC_W + 1] = oy;
+    r[REC_W + 2] = oz;
+    r[REC_VP] = vx + fx; /* predicted (as rec_write: v_{n+1/2} + h f_n/m) */
+    r[REC_VP + 1] = vy + fy;
+    r[REC_VP + 2] = vz + fz;
+    r[REC_WP] = ox + tx;
+    r[REC_WP + 1] = oy + ty;
+    r[REC_WP + 2] = oz + tz;
     if (!(x >= lo[0] && x <= hi[0] && y >= lo[1] && y <= hi[1] && z >= lo[2] && z <= hi[2]) ||
         !isfinite(vx + vy + vz + ox + oy + oz)) {
       if (i < bad) bad = i;
@@ -1382,15 +1389,15 @@ int dem_step(struct dem *d, struct part_solid *s, const struct geom *walls, doub
     if (fault) {
       const double *r = rec + DEM_REC * bad;
       const int pos_ok = isfinite(s->x[bad]) && isfinite(s->y[bad]) && isfinite(s->z[bad]);
-      const int vel_ok = isfinite(r[4]) && isfinite(r[5]) && isfinite(r[6]);
-      const int spin_ok = isfinite(r[7]) && isfinite(r[8]) && isfinite(r[9]);
+      const int vel_ok = isfinite(r[REC_V]) && isfinite(r[REC_V + 1]) && isfinite(r[REC_V + 2]);
+      const int spin_ok = isfinite(r[REC_W]) && isfinite(r[REC_W + 1]) && isfinite(r[REC_W + 2]);
       /* a finite position outside the box, or a non-finite one; else the velocity or spin */
       const char *field = !pos_ok || (vel_ok && spin_ok) ? "position" : !vel_ok ? "velocity" : "spin";
       fault->id = s->id[bad];
       snprintf(fault->field, sizeof fault->field, "%s", field);
       snprintf(fault->cause, sizeof fault->cause, "%s: x = (%g, %g, %g), v = (%g, %g, %g), spin = (%g, %g, %g)",
                pos_ok && vel_ok && spin_ok ? "grain left the domain" : "non-finite grain state", s->x[bad],
-               s->y[bad], s->z[bad], r[4], r[5], r[6], r[7], r[8], r[9]);
+               s->y[bad], s->z[bad], r[REC_V], r[REC_V + 1], r[REC_V + 2], r[REC_W], r[REC_W + 1], r[REC_W + 2]);
     }
     return CORE_ERR_UNSTABLE;
   }
@@ -1400,12 +1407,12 @@ int dem_step(struct dem *d, struct part_solid *s, const struct geom *walls, doub
 #pragma omp parallel for schedule(static) if (nl >= DEM_PAR_GRAINS)
     for (size_t i = 0; i < nl; i++) {
       const double *r = rec + DEM_REC * i;
-      s->vx[i] = r[4];
-      s->vy[i] = r[5];
-      s->vz[i] = r[6];
-      s->ox[i] = r[7];
-      s->oy[i] = r[8];
-      s->oz[i] = r[9];
+      s->vx[i] = r[REC_V];
+      s->vy[i] = r[REC_V + 1];
+      s->vz[i] = r[REC_V + 2];
+      s->ox[i] = r[REC_W];
+      s->oy[i] = r[REC_W + 1];
+      s->oz[i] = r[REC_W + 2];
     }
     int rc = dem_list_rebuild(d, s, walls, fault);
     if (rc) return rc;

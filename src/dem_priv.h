@@ -118,7 +118,7 @@ struct dem_work {
   struct dem_coef *coef_wall;  /* n_mat * n_wall */
   int rolling;                 /* some pair has μ_r > 0 */
   /* per grain (owned + ghosts), DEM_REC doubles: x y z r, half-step v ω,
-   * predicted full-step v ω (dem.c: rec_write) */
+   * predicted full-step v ω (dem.c: the REC_* offsets, rec_write) */
   double *rec;
   size_t rec_cap;
   /* per owned grain: bit q set if slot q holds a contact (from the slots at
