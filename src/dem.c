@@ -969,13 +969,6 @@ DEM_INLINE void sum_block(struct dem *d, struct part_solid *s, double kick, size
   const uint8_t *restrict ptouch = w->pair_touch;
   const double *restrict pres = w->pair_res, *restrict proll = w->pair_roll;
   for (size_t i = i0; i < i1; i++) {
-    if (i + 4 < i1) { /* fetch ahead: the results of a later grain's pairs */
-      const size_t ia = i + 4;
-      for (uint32_t k = cs[ia]; k < cs[ia + 1]; k++) {
-        __builtin_prefetch(ptouch + cp[k]);
-        __builtin_prefetch(pres + DEM_RES * (size_t)cp[k]);
-      }
-    }
     const double *r = w->rec + DEM_REC * i;
     const double ri = r[REC_RAD], mi = s->mass[i];
     double fx = s->fx[i], fy = s->fy[i], fz = s->fz[i];
